@@ -44,7 +44,7 @@ from planner.optimizers import ALGORITHMS, minimize
 from planner.optimizers.epsilon import eps_best
 from planner.planning import thin_history
 from planner.problem import PathProblem
-from planner.scenario import Scenario, load_scenario, parse_scenario
+from planner.scenario import Scenario, parse_scenario
 
 REFERENCE = "gbso-cr"
 PAPER_ORDER = ("ga", "de", "shade", "gbso", "gbso-cr")
@@ -322,19 +322,6 @@ def best_paths(scenario: Scenario, results: dict, records: dict) -> dict:
 
 
 # -- the command ----------------------------------------------------------------------------------
-def experiment_command(args) -> int:
-    algorithms = parse_algorithms(args.algorithms)
-    scenario = load_scenario(args.scenario)
-    with executor_for(args.workers, args.dask) as executor:
-        results = run_experiment(scenario, algorithms, args.runs, args.max_fe, args.out, executor)
-    print(table5_markdown(results), end="")
-    print(
-        f"wrote {Path(args.out) / 'results.json'} and the tables and figures beside it",
-        file=sys.stderr,
-    )
-    return 0
-
-
 def parse_algorithms(text: str) -> list[str]:
     names = [n.strip() for n in text.split(",") if n.strip()]
     unknown = [n for n in names if n not in ALGORITHMS]

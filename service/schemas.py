@@ -7,13 +7,13 @@ from typing import Any, Literal
 from pydantic import BaseModel, ConfigDict, Field, field_validator
 
 from aircraft import profile_names
-from planner.cli import ALGORITHM_NAMES
 from planner.geo import Origin
 from planner.mission import DEFAULT_MAX_ITEMS, END_ACTIONS
+from planner.optimizers import ALGORITHMS
 from planner.plandoc import PlanDocument
 from planner.scenario import Scenario
 
-Algorithm = Literal[ALGORITHM_NAMES]  # type: ignore[valid-type]
+Algorithm = Literal[tuple(ALGORITHMS)]  # type: ignore[valid-type]
 JobState = Literal["queued", "running", "done", "failed", "cancelled"]
 
 
@@ -35,7 +35,7 @@ class ExperimentRequest(BaseModel):
     model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
 
     scenario: Scenario
-    algorithms: list[Algorithm] = Field(default_factory=lambda: list(ALGORITHM_NAMES), min_length=1)
+    algorithms: list[Algorithm] = Field(default_factory=lambda: list(ALGORITHMS), min_length=1)
     runs: int = Field(25, ge=1, le=1000, description="seeds 1..runs for every algorithm")
     max_fe: int = Field(20000, ge=1)
 

@@ -9,7 +9,7 @@ from .conftest import flat_scenario
 
 def uavplan(*args, cwd=None):
     return subprocess.run(
-        [sys.executable, "-m", "planner.cli", *args],
+        [sys.executable, "-m", "uavplan", *args],
         capture_output=True,
         text=True,
         cwd=cwd,

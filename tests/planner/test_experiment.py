@@ -8,7 +8,6 @@ import numpy as np
 import pytest
 from scipy.stats import ranksums
 
-from planner.cli import main
 from planner.errors import UserError
 from planner.experiment import (
     aggregate,
@@ -19,6 +18,7 @@ from planner.experiment import (
     table5_rows,
 )
 from planner.scenario import load_scenario
+from uavplan.cli import main
 
 ALGORITHMS = ["gbso-cr", "gbso", "ga", "de", "shade"]
 RUNS, MAX_FE = 2, 500

@@ -149,7 +149,7 @@ def test_unreadable_mission_file_is_refused(tmp_path):
 
 def _cli(*args):
     return subprocess.run(
-        [sys.executable, "-m", "planner.cli", *args], capture_output=True, text=True, timeout=60
+        [sys.executable, "-m", "uavplan", *args], capture_output=True, text=True, timeout=60
     )
 
 

@@ -402,7 +402,7 @@ def test_write_atomically_leaves_no_partial_file(tmp_path):
 
 def _cli(*args):
     return subprocess.run(
-        [sys.executable, "-m", "planner.cli", *args], capture_output=True, text=True, timeout=120
+        [sys.executable, "-m", "uavplan", *args], capture_output=True, text=True, timeout=120
     )
 
 

@@ -86,7 +86,7 @@ def test_nan_in_python_dict_is_refused():
 
 def test_schema_command_prints_json_schema():
     out = subprocess.run(
-        [sys.executable, "-m", "planner.cli", "schema"], capture_output=True, text=True, check=True
+        [sys.executable, "-m", "uavplan", "schema"], capture_output=True, text=True, check=True
     ).stdout
     schema = json.loads(out)
     assert {"bounds", "start", "goal", "terrain", "uav"} <= set(schema["properties"])

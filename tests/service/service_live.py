@@ -42,7 +42,7 @@ def running_server(tmp_path: Path, **settings):
     env.update({f"UAVPLAN_{k.upper()}": str(v) for k, v in settings.items()})
     log = tmp_path / f"server-{port}.log"
     with log.open("w") as out:
-        cmd = [sys.executable, "-m", "planner.cli", "serve", "--port", str(port)]
+        cmd = [sys.executable, "-m", "uavplan", "serve", "--port", str(port)]
         proc = subprocess.Popen(cmd, cwd=ROOT, env=env, stdout=out, stderr=subprocess.STDOUT)
     server = Server(f"http://127.0.0.1:{port}", log, proc)
     try:

@@ -4,8 +4,8 @@ import json
 
 import pytest
 
-from planner.cli import main
 from tests.validator.conftest import step_climb_plan
+from uavplan.cli import main
 
 
 @pytest.fixture

@@ -2,9 +2,9 @@
 
 import pytest
 
-from planner.commands import with_aircraft_limits
 from planner.planning import make_plan
 from planner.scenario import load_scenario
+from uavplan.commands import with_aircraft_limits
 from validator import planning_limits, validate_plan
 
 

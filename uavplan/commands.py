@@ -1,4 +1,4 @@
-"""Handlers of ``uavplan plan`` and ``uavplan schema``."""
+"""Handlers of ``uavplan plan``, ``uavplan schema`` and ``uavplan experiment``."""
 
 from __future__ import annotations
 
@@ -7,6 +7,8 @@ import sys
 from pathlib import Path
 
 from planner.errors import UserError
+from planner.experiment import executor_for, parse_algorithms, run_experiment, table5_markdown
+from planner.optimizers import ALGORITHMS
 from planner.planning import make_plan
 from planner.scenario import Scenario, load_scenario
 
@@ -28,7 +30,37 @@ def plan_command(args) -> int:
         f"{doc['runtime_s']:.2f} s" + (f" -> {args.out}" if args.out else ""),
         file=sys.stderr,
     )
+    return 0 if doc["feasible"] else 1
+
+
+def experiment_command(args) -> int:
+    chosen = args.algorithms or [list(ALGORITHMS)]
+    algorithms = parse_algorithms(",".join(name for names in chosen for name in names))
+    scenario = load_scenario(args.scenario)
+    if not args.overwrite:
+        _refuse_other_experiment(Path(args.out), scenario.name, args.max_fe)
+    with executor_for(args.workers, args.dask) as executor:
+        results = run_experiment(scenario, algorithms, args.runs, args.max_fe, args.out, executor)
+    print(table5_markdown(results), end="")
+    print(
+        f"wrote {Path(args.out) / 'results.json'} and the tables and figures beside it",
+        file=sys.stderr,
+    )
     return 0
+
+
+def _refuse_other_experiment(out: Path, scenario: str, max_fe: int) -> None:
+    """Resuming is for the same experiment; another scenario or budget must not replace it."""
+    try:
+        previous = json.loads((out / "results.json").read_text())
+        before = (previous["scenario"], previous["max_fe"])
+    except (OSError, ValueError, KeyError, TypeError):
+        return
+    if before != (scenario, max_fe):
+        raise UserError(
+            f"--out: {str(out)!r} holds the experiment on {before[0]} at {before[1]} FEs; "
+            "choose another --out, or --overwrite to replace it"
+        )
 
 
 def with_aircraft_limits(scenario: Scenario, aircraft: str) -> Scenario:
