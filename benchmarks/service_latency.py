@@ -31,7 +31,7 @@ def local_server(workers: int, queue_size: int):
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]
     env = {**os.environ, "UAVPLAN_WORKERS": str(workers), "UAVPLAN_QUEUE_SIZE": str(queue_size)}
-    cmd = [sys.executable, "-m", "planner.cli", "serve", "--port", str(port)]
+    cmd = [sys.executable, "-m", "uavplan", "serve", "--port", str(port)]
     proc = subprocess.Popen(
         cmd, cwd=ROOT, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL
     )
