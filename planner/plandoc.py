@@ -3,12 +3,12 @@ answers, and what the validator and the MAVLink exporter read."""
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Annotated
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
+from planner.documents import read_json
 from planner.errors import UserError
 from planner.scenario import Scenario, format_validation_error
 
@@ -72,12 +72,4 @@ def parse_plan(data: dict | str | bytes) -> PlanDocument:
 
 
 def load_plan(path: str | Path) -> PlanDocument:
-    try:
-        text = Path(path).read_text()
-    except OSError as err:
-        raise UserError(f"plan: cannot read {str(path)!r} ({err.strerror})") from None
-    try:
-        json.loads(text)
-    except json.JSONDecodeError as err:
-        raise UserError(f"plan: {path} is not valid JSON: {err}") from None
-    return parse_plan(text)
+    return parse_plan(read_json(path, "plan"))

@@ -7,7 +7,6 @@ strict: unknown keys, NaN and infinity are refused, and every error names its fi
 
 from __future__ import annotations
 
-import json
 import math
 from functools import cached_property
 from importlib import resources
@@ -23,6 +22,7 @@ from pydantic import (
     model_validator,
 )
 
+from planner.documents import read_json
 from planner.errors import UserError
 
 MAX_CONTROL_POINTS = 200
@@ -217,15 +217,8 @@ def load_scenario(ref: str | Path | None = None) -> Scenario:
     ref = "paper-table3" if ref is None else str(ref)
     shipped = shipped_scenarios()
     path = shipped[ref] if ref in shipped else Path(ref)
-    try:
-        text = path.read_text()
-    except OSError as err:
+    if not path.exists():
         known = ", ".join(sorted(shipped))
-        raise UserError(
-            f"scenario: cannot read {ref!r} ({err.strerror}); shipped: {known}"
-        ) from None
-    try:
-        json.loads(text)
-    except json.JSONDecodeError as err:
-        raise UserError(f"scenario: {path} is not valid JSON: {err}") from None
+        raise UserError(f"scenario: cannot read {ref!r} (no such file); shipped: {known}")
+    text = read_json(path, "scenario")
     return parse_scenario(text)
