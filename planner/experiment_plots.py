@@ -8,16 +8,17 @@ from pathlib import Path
 
 import numpy as np
 
-from planner.plots import draw_map, draw_terrain_3d, plt
+from planner.plots import draw_map, draw_terrain_3d, plt, terrain_colorbar
 from planner.scenario import Scenario
 
 GRID_POINTS = 200
+# never blue or red, the threats' colours (planner.plots.STYLE)
 COLORS = {
-    "gbso-cr": "tab:red",
+    "gbso-cr": "black",
     "gbso": "tab:orange",
     "ga": "tab:green",
     "de": "tab:purple",
-    "shade": "tab:blue",
+    "shade": "tab:brown",
 }
 
 
@@ -61,8 +62,8 @@ def convergence_png(results: dict, path: Path) -> None:
 
 def paths_pngs(scenario: Scenario, paths: dict, out: Path) -> None:
     """``paths``: {algorithm: (sampled positions (samples, 3), run record)}."""
-    fig, ax = plt.subplots(figsize=(10, 6.4))
-    draw_map(ax, scenario)
+    fig, ax = plt.subplots(figsize=(11, 6.4))
+    terrain_colorbar(fig, ax, draw_map(ax, scenario), scenario)
     for a, (pos, record) in paths.items():
         ax.plot(pos[:, 0], pos[:, 1], color=COLORS.get(a), lw=1.8, label=_label(a, record))
     ax.set_title(f"{scenario.name}: best path of each algorithm")

@@ -11,14 +11,18 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.patches import Circle  # noqa: E402
+from mpl_toolkits.mplot3d.art3d import Poly3DCollection  # noqa: E402
 
 from planner.scenario import Scenario  # noqa: E402
 
+# one style for every picture, the mission view's too: threats are open circles (radars blue,
+# artillery red), no-fly zones a grey fill with a dark edge; paths are never blue or red
 STYLE = {
-    "radar": {"color": "tab:blue", "label": "radar"},
-    "artillery": {"color": "tab:red", "label": "artillery"},
-    "no_fly": {"color": "black", "label": "no-fly zone"},
+    "radar": {"edgecolor": "tab:blue", "facecolor": "none", "label": "radar"},
+    "artillery": {"edgecolor": "tab:red", "facecolor": "none", "label": "artillery"},
+    "no_fly": {"edgecolor": "#333333", "facecolor": (0.5, 0.5, 0.5, 0.45), "label": "no-fly zone"},
 }
+TERRAIN_CMAP = "Greens"
 
 
 def _terrain_grid(scenario: Scenario, n: int = 160):
@@ -28,27 +32,27 @@ def _terrain_grid(scenario: Scenario, n: int = 160):
     return gx, gy, scenario.terrain_map.height(gx, gy)
 
 
-def draw_map(ax, scenario: Scenario) -> None:
-    """2D map: terrain contours, radar and artillery circles, no-fly zones, start and goal."""
+def _circles(scenario: Scenario):
+    yield "radar", scenario.radars
+    yield "artillery", scenario.artillery
+    yield "no_fly", scenario.no_fly_zones
+
+
+def draw_map(ax, scenario: Scenario):
+    """2D map: terrain contours, radar and artillery circles, no-fly zones, start and goal.
+    Returns the terrain's filled contours, for a colour bar."""
     gx, gy, h = _terrain_grid(scenario)
-    ax.contourf(gx, gy, h, levels=12, cmap="Greens", alpha=0.55)
+    terrain = ax.contourf(gx, gy, h, levels=12, cmap=TERRAIN_CMAP, alpha=0.55)
     ax.contour(gx, gy, h, levels=12, colors="darkgreen", linewidths=0.3, alpha=0.6)
-    groups = (
-        ("radar", scenario.radars),
-        ("artillery", scenario.artillery),
-        ("no_fly", scenario.no_fly_zones),
-    )
-    for kind, circles in groups:
+    for kind, circles in _circles(scenario):
+        style = STYLE[kind]
         for k, c in enumerate(circles):
-            style = STYLE[kind]
-            fill = kind == "no_fly"
             ax.add_patch(
                 Circle(
                     (c.x, c.y),
                     c.radius,
-                    fill=fill,
-                    alpha=0.35 if fill else 0.9,
-                    color=style["color"],
+                    edgecolor=style["edgecolor"],
+                    facecolor=style["facecolor"],
                     lw=1.4,
                     label=style["label"] if k == 0 else None,
                 )
@@ -60,6 +64,11 @@ def draw_map(ax, scenario: Scenario) -> None:
     ax.set_aspect("equal")
     ax.set_xlabel(f"x ({scenario.unit})")
     ax.set_ylabel(f"y ({scenario.unit})")
+    return terrain
+
+
+def terrain_colorbar(fig, ax, terrain, scenario: Scenario) -> None:
+    fig.colorbar(terrain, ax=ax, shrink=0.8, pad=0.02, label=f"terrain height ({scenario.unit})")
 
 
 def draw_terrain_3d(ax, scenario: Scenario) -> None:
@@ -68,15 +77,15 @@ def draw_terrain_3d(ax, scenario: Scenario) -> None:
     ax.plot_surface(gx, gy, h, cmap="Greens", alpha=0.5, linewidth=0, antialiased=False)
     t = np.linspace(0, 2 * np.pi, 60)
     top = scenario.bounds.z[1]
-    for kind, circles in (
-        ("radar", scenario.radars),
-        ("artillery", scenario.artillery),
-        ("no_fly", scenario.no_fly_zones),
-    ):
+    for kind, circles in _circles(scenario):
+        style = STYLE[kind]
         for c in circles:
             x, y = c.x + c.radius * np.cos(t), c.y + c.radius * np.sin(t)
             for z in (0.0, top):
-                ax.plot(x, y, np.full_like(t, z), color=STYLE[kind]["color"], lw=0.8)
+                ax.plot(x, y, np.full_like(t, z), color=style["edgecolor"], lw=0.8)
+            if kind == "no_fly":
+                discs = [list(zip(x, y, np.full_like(t, z), strict=True)) for z in (0.0, top)]
+                ax.add_collection3d(Poly3DCollection(discs, facecolor=style["facecolor"]))
     ax.scatter(
         [scenario.start.x, scenario.goal.x],
         [scenario.start.y, scenario.goal.y],
@@ -99,7 +108,8 @@ def plot_plan(doc: dict, png: str) -> None:
     ctrl = np.asarray(doc["control_points"])
     fig = plt.figure(figsize=(15, 5.8))
     ax = fig.add_subplot(1, 2, 1)
-    draw_map(ax, scenario)
+    terrain = draw_map(ax, scenario)
+    terrain_colorbar(fig, ax, terrain, scenario)
     ax.plot(path[:, 0], path[:, 1], color="tab:orange", lw=2.2, label="path")
     ax.plot(
         ctrl[:, 0],
