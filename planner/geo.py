@@ -1,28 +1,43 @@
-"""The one projection between local scenario coordinates and WGS84, shared by the validator and
-the MAVLink exporter.
+"""The one projection between local scenario coordinates and WGS84, shared by the MAVLink exporter,
+the validator and the page (``POST /geodetic``).
 
-Local axes: x east, y north, z up, in the scenario's unit; ``origin = (lat, lon, alt)`` is the
-geodetic position of local (0, 0) and ``alt`` the height above mean sea level of local z = 0.
+Local axes: x east, y north, z up, in metres here (callers scale scenario units);
+``origin = (lat, lon, alt)`` is the geodetic position of local (0, 0) and ``alt`` the height above
+mean sea level of local z = 0.
 
-The projection is equirectangular on the WGS84 radii of curvature at the origin's latitude:
-``lat = lat0 + y / M(lat0)`` and ``lon = lon0 + x / (N(lat0) cos lat0)`` (angles in radians,
-lengths in metres), with M the meridional and N the prime-vertical radius.  It is exact at the
-origin and its distortion grows with distance (about 19 m at 14 km, 210 m at 50 km against a
-tangent plane); for the validator that only matters through self-consistency, because the
-validator flies and measures in this same projection.
+The projection (:class:`GeoFrame`) is pyproj's azimuthal equidistant (``+proj=aeqd``, WGS84)
+centred on the scenario's centre C and shifted so that local (0, 0) is the origin exactly.  C is
+the point whose geodesic to the origin leaves C in the direction of local (0, 0) as seen from the
+centre of the bounds, and is as long as that local vector: so both anchor points hold exactly.
+The local axes point true east and north at C; elsewhere they turn by the meridians'
+convergence (about 5 degrees at the paper scenario's corners at latitude 47, so at the origin
+there local +y is 5 degrees off true north).
+
+Why azimuthal equidistant and not Transverse Mercator: its scale is exact along every line
+through the centre and too large across them by about (rho / R)^2 / 6 at distance rho, while a
+Transverse Mercator on the centre's meridian is too large by (x / R)^2 / 2 at x east of it.  Over
+the paper scenario (1000 x 600 km) the worst scale error of a 1 km leg against ``pyproj.Geod``
+is 0.14 % for this projection and 0.31 % for a Transverse Mercator, at latitudes 0, 47 and 65
+alike.  Longitudes come back wrapped into [-180, 180); the projection itself is continuous across
+the date line.  A scenario that would come within :data:`POLE_MARGIN_M` of a pole is refused:
+headings and longitudes degenerate there and JSBSim's frame with them.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
+import pyproj
 
 from planner.errors import UserError
 
-WGS84_A = 6378137.0
-WGS84_E2 = 6.69437999014e-3
+WGS84 = pyproj.Geod(ellps="WGS84")
+POLE_MARGIN_M = 100_000.0
+CENTRE_ITERATIONS = 50
+ORIGIN_FORMAT = "LAT,LON,ALT (degrees, degrees, metres above MSL; south and west negative)"
 
 
 @dataclass(frozen=True)
@@ -44,37 +59,154 @@ class Origin:
 
     @classmethod
     def parse(cls, text: str) -> Origin:
-        """``"LAT,LON,ALT"`` (ALT optional, metres above MSL)."""
+        """``"LAT,LON,ALT"``; all three are required, so that no height is assumed silently."""
         try:
             parts = [float(p) for p in str(text).split(",")]
         except ValueError:
-            raise UserError(f"origin: expected LAT,LON,ALT numbers, got {text!r}") from None
-        if len(parts) not in (2, 3):
-            raise UserError(f"origin: expected LAT,LON,ALT, got {text!r}")
+            raise UserError(f"origin: expected {ORIGIN_FORMAT}, got {text!r}") from None
+        if len(parts) != 3:
+            raise UserError(f"origin: expected {ORIGIN_FORMAT}, got {text!r}")
         return cls(*parts)
-
-    @property
-    def radii(self) -> tuple[float, float]:
-        """(meridional M, prime-vertical N) radii of curvature in metres at the origin."""
-        s2 = math.sin(math.radians(self.lat)) ** 2
-        w = math.sqrt(1.0 - WGS84_E2 * s2)
-        return WGS84_A * (1 - WGS84_E2) / w**3, WGS84_A / w
 
 
 DEFAULT_ORIGIN = Origin(47.0, 8.0, 0.0)
 
 
-def local_to_geodetic(x_m, y_m, origin: Origin):
-    """Local metres east/north to (lat_deg, lon_deg); arrays broadcast."""
-    m, n = origin.radii
-    lat = origin.lat + np.degrees(np.asarray(y_m) / m)
-    lon = origin.lon + np.degrees(np.asarray(x_m) / (n * math.cos(math.radians(origin.lat))))
-    return lat, lon
+class GeoFrame:
+    """Local metres <-> WGS84 about ``origin``, with the projection centred at local
+    ``centre_m`` (the scenario's centre; see the module docstring)."""
+
+    def __init__(self, origin: Origin, centre_m: tuple[float, float] = (0.0, 0.0)):
+        self.origin = origin
+        self.centre_m = (float(centre_m[0]), float(centre_m[1]))
+        lat_c, lon_c = _centre(origin, *self.centre_m)
+        self.centre_geodetic = (float(lat_c), float(lon_c))
+        self._proj = _aeqd(lat_c, lon_c)
+        e0, n0 = self._proj.transform(origin.lon, origin.lat)
+        self._offset = (float(e0), float(n0))
+
+    @classmethod
+    def for_bounds(cls, origin: Origin, x_m: tuple[float, float], y_m: tuple[float, float]):
+        """The frame for a scenario whose bounds span ``x_m`` by ``y_m`` local metres; refuses
+        bounds that reach within :data:`POLE_MARGIN_M` of a pole."""
+        frame = cls(origin, ((x_m[0] + x_m[1]) / 2, (y_m[0] + y_m[1]) / 2))
+        frame._refuse_pole(x_m, y_m)
+        return frame
+
+    @classmethod
+    def for_scenario(cls, origin: Origin, scenario) -> GeoFrame:
+        """The frame of a :class:`planner.scenario.Scenario` placed at ``origin``."""
+        mpu = scenario.metres_per_unit
+        b = scenario.bounds
+        return _scenario_frame(origin, tuple(b.x), tuple(b.y), mpu)
+
+    def _refuse_pole(self, x_m, y_m) -> None:
+        for pole_lat, name in ((90.0, "north"), (-90.0, "south")):
+            px, py = self.to_local(pole_lat, self.centre_geodetic[1])
+            dx = max(x_m[0] - px, 0.0, px - x_m[1])
+            dy = max(y_m[0] - py, 0.0, py - y_m[1])
+            gap = math.hypot(dx, dy)
+            if gap < POLE_MARGIN_M:
+                raise UserError(
+                    f"origin: about ({self.origin.lat:g}, {self.origin.lon:g}) the scenario's "
+                    f"bounds come within {gap / 1000:.0f} km of the {name} pole (the least "
+                    f"allowed is {POLE_MARGIN_M / 1000:.0f} km); choose an origin further from it"
+                )
+
+    def to_geodetic(self, x_m, y_m):
+        """Local metres east/north to (lat_deg, lon_deg); arrays broadcast, lon in [-180, 180)."""
+        x, y = np.broadcast_arrays(np.asarray(x_m, dtype=float), np.asarray(y_m, dtype=float))
+        e, n = x + self._offset[0], y + self._offset[1]
+        lon, lat = self._proj.transform(e, n, direction="INVERSE")
+        lon = (np.asarray(lon) + 180.0) % 360.0 - 180.0
+        return _like(lat), _like(lon)
+
+    def to_local(self, lat_deg, lon_deg):
+        """Inverse of :meth:`to_geodetic`: (x_m east, y_m north)."""
+        lat, lon = np.broadcast_arrays(np.asarray(lat_deg, float), np.asarray(lon_deg, float))
+        e, n = self._proj.transform(lon, lat)
+        x = np.asarray(e) - self._offset[0]
+        y = np.asarray(n) - self._offset[1]
+        return _like(x), _like(y)
+
+    def local_per_metre(self, lat_deg: float, lon_deg: float) -> np.ndarray:
+        """The 2x2 Jacobian d(x, y) / d(east, north) at a point: local metres per metre travelled
+        east (first column) and north (second column).  By a 1 m central difference on the
+        ellipsoid's radii of curvature there."""
+        m, n = _radii(lat_deg)
+        dlat = math.degrees(0.5 / m)
+        dlon = math.degrees(0.5 / (n * math.cos(math.radians(lat_deg))))
+        lats = np.array([lat_deg, lat_deg, lat_deg - dlat, lat_deg + dlat])
+        lons = np.array([lon_deg - dlon, lon_deg + dlon, lon_deg, lon_deg])
+        x, y = self.to_local(lats, lons)
+        return np.array([[x[1] - x[0], x[3] - x[2]], [y[1] - y[0], y[3] - y[2]]])
+
+    def true_heading(self, lat_deg: float, lon_deg: float, local_heading: float) -> float:
+        """A local heading (rad from +y towards +x) as a true heading (rad, [0, 2 pi))."""
+        local = [math.sin(local_heading), math.cos(local_heading)]
+        d = np.linalg.solve(self.local_per_metre(lat_deg, lon_deg), local)
+        return math.atan2(d[0], d[1]) % (2 * math.pi)
 
 
-def geodetic_to_local(lat_deg, lon_deg, origin: Origin):
+def as_frame(where: Origin | GeoFrame) -> GeoFrame:
+    """A :class:`GeoFrame` as given, or the frame centred at an :class:`Origin` (for places
+    that have no scenario bounds, such as the aircraft probe)."""
+    return where if isinstance(where, GeoFrame) else _origin_frame(where)
+
+
+def local_to_geodetic(x_m, y_m, where: Origin | GeoFrame):
+    """Local metres east/north to (lat_deg, lon_deg) in ``where``'s frame; arrays broadcast."""
+    return as_frame(where).to_geodetic(x_m, y_m)
+
+
+def geodetic_to_local(lat_deg, lon_deg, where: Origin | GeoFrame):
     """Inverse of :func:`local_to_geodetic`: (x_m east, y_m north)."""
-    m, n = origin.radii
-    y = np.radians(np.asarray(lat_deg) - origin.lat) * m
-    x = np.radians(np.asarray(lon_deg) - origin.lon) * n * math.cos(math.radians(origin.lat))
-    return x, y
+    return as_frame(where).to_local(lat_deg, lon_deg)
+
+
+def _centre(origin: Origin, cx: float, cy: float) -> tuple[float, float]:
+    """The point C from which the geodesic to ``origin`` leaves at the local azimuth of
+    (-cx, -cy) and runs hypot(cx, cy): so that the azimuthal equidistant about C puts the origin
+    at exactly (-cx, -cy), C at (cx, cy) once shifted.  Found by shooting from the origin."""
+    dist = math.hypot(cx, cy)
+    if dist == 0.0:
+        return origin.lat, origin.lon
+    want = math.degrees(math.atan2(-cx, -cy))  # azimuth at C towards the origin
+    az = math.degrees(math.atan2(cx, cy))
+    for _ in range(CENTRE_ITERATIONS):
+        lon_c, lat_c, back = WGS84.fwd(origin.lon, origin.lat, az, dist)
+        miss = (want - back + 180.0) % 360.0 - 180.0
+        az += miss
+        if abs(miss) < 1e-10:
+            break
+    return lat_c, lon_c
+
+
+@lru_cache(maxsize=64)
+def _aeqd(lat: float, lon: float) -> pyproj.Transformer:
+    crs = pyproj.CRS.from_proj4(f"+proj=aeqd +lat_0={lat!r} +lon_0={lon!r} +ellps=WGS84 +units=m")
+    return pyproj.Transformer.from_crs(crs.geodetic_crs, crs, always_xy=True)
+
+
+@lru_cache(maxsize=64)
+def _origin_frame(origin: Origin) -> GeoFrame:
+    return GeoFrame(origin)
+
+
+@lru_cache(maxsize=64)
+def _scenario_frame(origin: Origin, x: tuple, y: tuple, mpu: float) -> GeoFrame:
+    return GeoFrame.for_bounds(origin, (x[0] * mpu, x[1] * mpu), (y[0] * mpu, y[1] * mpu))
+
+
+def _radii(lat_deg: float) -> tuple[float, float]:
+    """(meridional M, prime-vertical N) radii of curvature of WGS84 in metres."""
+    a, f = WGS84.a, WGS84.f
+    e2 = f * (2 - f)
+    w = math.sqrt(1.0 - e2 * math.sin(math.radians(lat_deg)) ** 2)
+    return a * (1 - e2) / w**3, a / w
+
+
+def _like(values):
+    """Scalars back as floats, arrays as arrays."""
+    values = np.asarray(values, dtype=float)
+    return float(values) if values.ndim == 0 else values

@@ -42,7 +42,7 @@ import numpy as np
 from scipy.interpolate import BSpline
 
 from planner.errors import UserError
-from planner.geo import Origin, local_to_geodetic
+from planner.geo import GeoFrame, Origin
 from planner.path import SplineBasis, clamped_knots
 from planner.plandoc import PlanDocument
 
@@ -258,7 +258,7 @@ def build_mission(
     if not plan.feasible:
         notes.append(f"the plan is not feasible (violation {plan.violation:.3g}); check it first")
     start = pts[0]
-    lat, lon = local_to_geodetic(pts[:, 0], pts[:, 1], origin)
+    lat, lon = GeoFrame.for_scenario(origin, plan.scenario).to_geodetic(pts[:, 0], pts[:, 1])
     items = [
         MissionItem(MAV_CMD_NAV_WAYPOINT, MAV_FRAME_GLOBAL, lat[0], lon[0], origin.alt + start[2]),
         MissionItem(
@@ -348,9 +348,10 @@ def _end_items(end, lat, lon, goal, start_z, checker) -> list[MissionItem]:
 
 def no_fly_fence(plan: PlanDocument, origin: Origin) -> list[FenceCircle]:
     mpu = plan.scenario.metres_per_unit
+    frame = GeoFrame.for_scenario(origin, plan.scenario)
     fence = []
     for zone in plan.scenario.no_fly_zones:
-        lat, lon = local_to_geodetic(zone.x * mpu, zone.y * mpu, origin)
+        lat, lon = frame.to_geodetic(zone.x * mpu, zone.y * mpu)
         fence.append(FenceCircle(float(lat), float(lon), zone.radius * mpu))
     return fence
 

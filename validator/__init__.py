@@ -12,7 +12,7 @@ import numpy as np
 
 from aircraft import load_profile
 from planner.errors import UserError
-from planner.geo import DEFAULT_ORIGIN, Origin
+from planner.geo import DEFAULT_ORIGIN, GeoFrame, Origin
 from planner.plandoc import parse_plan
 
 # Planning margins on the probed limits (see planning_limits).
@@ -27,7 +27,8 @@ def validate_plan(
 ) -> dict:
     """Fly ``plan`` (a :class:`planner.plandoc.PlanDocument`, or its dict or JSON) with
     ``aircraft`` and return the flyability report.  ``origin`` places local (0, 0, 0) on the
-    globe (default ``planner.geo.DEFAULT_ORIGIN``); ``progress(sim_seconds_done,
+    globe (default ``planner.geo.DEFAULT_ORIGIN``), in the exporter's frame of the scenario
+    (``planner.geo.GeoFrame.for_scenario``); ``progress(sim_seconds_done,
     sim_seconds_estimated)`` is called about once per simulated minute."""
     from validator.flight import fly
     from validator.reference import ReferencePath
@@ -36,8 +37,8 @@ def validate_plan(
     if isinstance(plan, dict | str | bytes):
         plan = parse_plan(plan)
     profile = load_profile(aircraft)
-    origin = origin or DEFAULT_ORIGIN
     scenario = plan.scenario
+    frame = GeoFrame.for_scenario(origin or DEFAULT_ORIGIN, scenario)
     unit = scenario.metres_per_unit
     ref = ReferencePath(np.asarray(plan.control_points, dtype=float) * unit)
     if ref.length < 1.0:
@@ -47,7 +48,7 @@ def validate_plan(
     def clearance_at(x, y, z):
         return z - float(terrain.height(x / unit, y / unit)) * unit
 
-    log = fly(profile, ref, origin, clearance_at, progress)
+    log = fly(profile, ref, frame, clearance_at, progress)
     return build_report(profile, scenario, ref, log)
 
 

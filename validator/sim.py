@@ -1,5 +1,8 @@
 """One JSBSim aircraft, placed in the local frame of ``planner.geo`` and read back in it.
 
+The frame is the plan's :class:`planner.geo.GeoFrame` (the exporter's), or the frame centred at an
+:class:`planner.geo.Origin` where there is no scenario (the aircraft probe).
+
 Local x east, y north, z up in metres; ``origin.alt`` is the height above MSL of z = 0.  The
 aircraft is flown by its controls only (aileron, elevator, rudder, throttle): nothing here writes
 JSBSim's state after the initial conditions.
@@ -14,11 +17,12 @@ import jsbsim
 import numpy as np
 
 from aircraft import model_folder
-from planner.geo import WGS84_A, WGS84_E2, Origin, geodetic_to_local, local_to_geodetic
+from planner.geo import GeoFrame, Origin, as_frame
 
 FT = 0.3048
 GROUND_BELOW_M = 2000.0
 G = 9.80665
+EARTH_RADIUS_M = 6371008.8  # mean: the height correction of the scale is 1e-4 at 600 m
 
 jsbsim.FGJSBBase().debug_lvl = 0  # no banner on stdout
 
@@ -70,9 +74,10 @@ class State:
 class Sim:
     """A loaded JSBSim model for one profile, with the origin of the local frame."""
 
-    def __init__(self, profile: dict, origin: Origin):
+    def __init__(self, profile: dict, origin: Origin | GeoFrame):
         self.profile = profile
-        self.origin = origin
+        self.frame = as_frame(origin)
+        self.origin = self.frame.origin
         folder = model_folder(profile)
         self.fdm = jsbsim.FGFDMExec(None)
         if folder is not None:
@@ -81,13 +86,10 @@ class Sim:
             raise RuntimeError(f"JSBSim could not load {profile['jsbsim_model']!r}")
         self.fdm.set_dt(profile["dt_s"])
         self.dt = self.fdm.get_delta_t()
-        m0, n0 = origin.radii
-        self._m0 = m0
-        self._n0cos = n0 * math.cos(math.radians(origin.lat))
 
     # -- initial conditions ------------------------------------------------------------------
     def set_ic(self, x, y, z, heading_rad, gamma_rad, airspeed, alpha_deg=None):
-        lat, lon = local_to_geodetic(x, y, self.origin)
+        lat, lon = self.frame.to_geodetic(x, y)
         f = self.fdm
         f["ic/lat-geod-deg"] = float(lat)
         f["ic/long-gc-deg"] = float(lon)
@@ -96,27 +98,18 @@ class Sim:
         f["ic/terrain-elevation-ft"] = (min(self.origin.alt, 0.0) - GROUND_BELOW_M) / FT
         f["ic/h-sl-ft"] = (self.origin.alt + z) / FT
         f["ic/vt-fps"] = airspeed / FT
-        f["ic/psi-true-deg"] = math.degrees(self.true_heading(float(lat), heading_rad))
+        f["ic/psi-true-deg"] = math.degrees(self.frame.true_heading(lat, lon, heading_rad))
         f["ic/gamma-deg"] = math.degrees(gamma_rad)
         if alpha_deg is not None:
             f["ic/alpha-deg"] = alpha_deg
         for name in ("ic/phi-deg", "ic/beta-deg", "ic/p-rad_sec", "ic/q-rad_sec", "ic/r-rad_sec"):
             f[name] = 0.0
 
-    def true_heading(self, lat_deg: float, local_heading: float) -> float:
-        """A heading in the local frame (from +y towards +x) as a true heading: the projection
-        stretches x by a latitude-dependent factor, so directions differ away from the origin."""
-        kx, ky = self._scales(lat_deg, 0.0)
-        return math.atan2(math.sin(local_heading) / kx, math.cos(local_heading) / ky) % (
-            2 * math.pi
-        )
-
-    def _scales(self, lat_deg: float, h_m: float) -> tuple[float, float]:
-        """Local metres per physical metre east and north at (lat, h)."""
-        lat = math.radians(lat_deg)
-        w = math.sqrt(1.0 - WGS84_E2 * math.sin(lat) ** 2)
-        m, n = WGS84_A * (1 - WGS84_E2) / w**3, WGS84_A / w
-        return self._n0cos / ((n + h_m) * math.cos(lat)), self._m0 / (m + h_m)
+    def _scales(self, lat_deg: float, lon_deg: float, h_m: float) -> np.ndarray:
+        """Local metres per physical metre (east, north columns) at (lat, lon, h): the frame's
+        Jacobian on the ellipsoid, scaled down to the height flown."""
+        shrink = EARTH_RADIUS_M / (EARTH_RADIUS_M + h_m)
+        return self.frame.local_per_metre(lat_deg, lon_deg) * shrink
 
     # -- stepping and state ------------------------------------------------------------------
     def run(self, steps: int) -> bool:
@@ -129,16 +122,17 @@ class Sim:
     def state(self) -> State:
         f = self.fdm
         lat, lon, h, vn, ve, vd, vt, phi, theta, psi, alpha, p, q, r = (f[k] for k in _READ)
-        x, y = geodetic_to_local(lat, lon, self.origin)
+        x, y = self.frame.to_local(lat, lon)
         h_m = h * FT
-        kx, ky = self._scales(lat, h_m)
+        (exx, exy), (eyx, eyy) = self._scales(lat, lon, h_m)
+        ve, vn = ve * FT, vn * FT
         return State(
             f["simulation/sim-time-sec"],
             float(x),
             float(y),
             h_m - self.origin.alt,
-            ve * FT * kx,
-            vn * FT * ky,
+            exx * ve + exy * vn,
+            eyx * ve + eyy * vn,
             -vd * FT,
             vt * FT,
             phi,

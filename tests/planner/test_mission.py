@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from planner.errors import UserError
-from planner.geo import Origin, geodetic_to_local
+from planner.geo import GeoFrame, Origin
 from planner.mavlink import export_mission, export_with_mission, mavwp, write_atomically
 from planner.mission import (
     MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION,
@@ -93,11 +93,11 @@ def hill_plan() -> PlanDocument:
 # -- helpers --------------------------------------------------------------------------------
 
 
-def local_m(items):
-    """(n, 2) local metres of mission items about ORIGIN."""
+def local_m(items, scenario):
+    """(n, 2) local metres of mission items about ORIGIN, in the scenario's frame."""
     lat = np.array([w.x if hasattr(w, "x") else w.lat for w in items])
     lon = np.array([w.y if hasattr(w, "y") else w.lon for w in items])
-    return np.column_stack(geodetic_to_local(lat, lon, ORIGIN))
+    return np.column_stack(GeoFrame.for_scenario(ORIGIN, scenario).to_local(lat, lon))
 
 
 def load_wpl(tmp_path, content):
@@ -139,7 +139,7 @@ def test_wpl_round_trip_through_mavwp(tmp_path):
 
     home, takeoff, *waypoints, loiter = items
     assert (home.seq, home.command, home.frame, home.current) == (0, 16, 0, 1)
-    assert np.linalg.norm(local_m([home])[0] - start[:2]) < LATLON_ROUNDING_M
+    assert np.linalg.norm(local_m([home], plan.scenario)[0] - start[:2]) < LATLON_ROUNDING_M
     assert home.z == pytest.approx(ORIGIN.alt + start[2], abs=1e-6)
     assert (takeoff.command, takeoff.frame) == (22, 3)
     assert [w.command for w in waypoints] == [16] * len(waypoints)
@@ -147,9 +147,9 @@ def test_wpl_round_trip_through_mavwp(tmp_path):
     assert {w.param2 for w in waypoints} == {50.0}  # the default acceptance radius
     assert (loiter.command, loiter.frame) == (17, 3)
 
-    xyz = np.column_stack([local_m(waypoints), [w.z + start[2] for w in waypoints]])
+    xyz = np.column_stack([local_m(waypoints, plan.scenario), [w.z + start[2] for w in waypoints]])
     assert np.linalg.norm(xyz[-1] - goal) < 1.0
-    assert np.linalg.norm(local_m([loiter])[0] - goal[:2]) < 1.0
+    assert np.linalg.norm(local_m([loiter], plan.scenario)[0] - goal[:2]) < 1.0
     spline = spline_points_m(plan, 2.0)
     to_spline = [distance_to_polyline(spline, p) for p in xyz]
     assert max(to_spline) < 0.1 + LATLON_ROUNDING_M  # waypoints lie on the planned spline
@@ -170,7 +170,7 @@ def test_tolerance_sets_the_waypoint_count_and_bounds_the_deviation():
         assert mission.max_deviation_m > 0.5 * tolerance  # the reduction uses its allowance
         xyz = np.column_stack(
             [
-                local_m(mission.items[2:-1]),
+                local_m(mission.items[2:-1], plan.scenario),
                 [w.alt + spline[0, 2] for w in mission.items[2:-1]],
             ]
         )
@@ -192,7 +192,7 @@ def test_legs_never_cut_into_a_no_fly_zone_the_spline_avoids():
     margin = np.linalg.norm(spline[:, :2] - centre, axis=1).min() - radius
     assert 0 < margin < 8000  # the spline hugs the zone
     mission = build_mission(plan, ORIGIN, tolerance_m=15000.0)
-    legs = np.vstack([spline[0, :2], local_m(mission.items[2:-1])])
+    legs = np.vstack([spline[0, :2], local_m(mission.items[2:-1], plan.scenario)])
     closest = min(
         segment_distances(centre[None], a, b)[0] for a, b in zip(legs, legs[1:], strict=False)
     )
@@ -208,7 +208,10 @@ def test_legs_keep_the_terrain_clearance_over_a_hill():
     mission = build_mission(plan, ORIGIN, tolerance_m=2000.0)
     start_z = spline[0, 2]
     legs = np.column_stack(
-        [local_m(mission.items[2:-1]), [w.alt + start_z for w in mission.items[2:-1]]]
+        [
+            local_m(mission.items[2:-1], plan.scenario),
+            [w.alt + start_z for w in mission.items[2:-1]],
+        ]
     )
     legs = np.vstack([spline[0], legs])
     assert mission.waypoints > 2  # a 2 km tolerance alone would fly straight through the hill
@@ -275,10 +278,12 @@ def test_a_planned_path_exports_within_tolerance(tmp_path, name):
     goal = np.array(plan.path[-1]) * mpu
     start = np.array(plan.path[0]) * mpu
     last = items[-2]
-    assert np.linalg.norm(local_m([last])[0] - goal[:2]) < 1.0
+    assert np.linalg.norm(local_m([last], plan.scenario)[0] - goal[:2]) < 1.0
     assert last.z == pytest.approx(goal[2] - start[2], abs=1e-3)
     spline = spline_points_m(plan, 1.0)
-    xyz = np.column_stack([local_m(items[2:-1]), [w.z + start[2] for w in items[2:-1]]])
+    xyz = np.column_stack(
+        [local_m(items[2:-1], plan.scenario), [w.z + start[2] for w in items[2:-1]]]
+    )
     assert leg_deviations(spline, np.vstack([start, xyz])).max() <= 25.0 + 0.5
 
 
@@ -339,7 +344,8 @@ def test_plan_file_follows_the_qgc_structure(tmp_path):
     for circle, zone in zip(fence["circles"], zones, strict=True):
         assert (circle["inclusion"], circle["version"]) == (False, 1)
         assert circle["circle"]["radius"] == zone.radius * 1000
-        centre = np.array(geodetic_to_local(*circle["circle"]["center"], ORIGIN))
+        frame = GeoFrame.for_scenario(ORIGIN, plan.scenario)
+        centre = np.array(frame.to_local(*circle["circle"]["center"]))
         assert np.linalg.norm(centre - [zone.x * 1000, zone.y * 1000]) < 1e-3
     assert doc["rallyPoints"] == {"version": 2, "points": []}
 
@@ -365,8 +371,8 @@ def test_bad_origin_is_refused(text):
 
 
 def test_path_beyond_the_pole_is_refused():
-    with pytest.raises(UserError, match="latitude"):
-        build_mission(paper_plan(), Origin(88.0, 0.0, 0.0))
+    with pytest.raises(UserError, match="origin: .*north pole"):
+        build_mission(paper_plan(), Origin(86.0, 0.0, 0.0))
 
 
 def test_plan_whose_control_points_miss_its_path_is_refused():

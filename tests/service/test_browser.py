@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 from pymavlink import mavwp
 
-from planner.geo import Origin, local_to_geodetic
+from planner.geo import GeoFrame, Origin
 from planner.plandoc import parse_plan
 from planner.scenario import parse_scenario
 from tests.service.service_live import API_KEY, running_server
@@ -231,7 +231,8 @@ def test_plan_draws_map_profile_cost_and_exports(page, server, tmp_path, downloa
     assert loader.load(str(mission)) > 2  # home, takeoff, waypoints
     home = loader.wp(0)  # at the start, placed about the origin typed into the page
     metres = 1000.0 * scenario["start"]["x"], 1000.0 * scenario["start"]["y"]
-    expected = local_to_geodetic(*metres, Origin(47.0, 8.0, 0.0))
+    frame = GeoFrame.for_scenario(Origin(47.0, 8.0, 0.0), parse_scenario(scenario))
+    expected = frame.to_geodetic(*metres)
     assert (home.x, home.y) == pytest.approx(expected, abs=1e-5)
 
     by_id(page, "download-plan").click()

@@ -8,7 +8,8 @@ import time
 import pytest
 from pymavlink import mavwp
 
-from planner.geo import Origin, local_to_geodetic
+from planner.geo import GeoFrame, Origin
+from planner.scenario import parse_scenario
 from validator.synthetic import flat_scenario, hand_plan
 
 ORIGIN = {"lat": 47.1, "lon": 8.2, "alt": 420.0}
@@ -36,7 +37,8 @@ def test_export_wpl_is_read_back_by_pymavlink(client, planned, tmp_path):
     count = loader.load(str(path))
     assert count >= 3 and count == loader.count()
     start = planned["scenario"]["start"]  # home is the start, 100 km east, 50 km north
-    lat, lon = local_to_geodetic(start["x"] * 1000, start["y"] * 1000, Origin(**ORIGIN))
+    frame = GeoFrame.for_scenario(Origin(**ORIGIN), parse_scenario(planned["scenario"]))
+    lat, lon = frame.to_geodetic(start["x"] * 1000, start["y"] * 1000)
     assert (loader.wp(0).x, loader.wp(0).y) == pytest.approx((lat, lon), abs=1e-5)
 
 
