@@ -19,14 +19,27 @@ already spends that much of its error budget near each waypoint.
 
 Items (seq 0 first):
 
-0. home, at the start, ``MAV_FRAME_GLOBAL``, altitude ``origin.alt + start z`` (metres above MSL);
-1. ``MAV_CMD_NAV_TAKEOFF`` at the start, 0 m relative to home (home *is* the path's start, so the
-   takeoff ends where the path begins), param1 the minimum climb pitch of 15 degrees;
-2. ``MAV_CMD_NAV_WAYPOINT`` for every kept point after the start, ``MAV_FRAME_GLOBAL_RELATIVE_ALT``,
-   altitude ``(z - start z)`` in metres, the acceptance radius in param2; the last one is the goal;
+0. home, **on the ground under the start**, ``MAV_FRAME_GLOBAL``, altitude
+   ``origin.alt + terrain(start)`` (metres above MSL): where the vehicle is to be armed;
+1. ``MAV_CMD_NAV_TAKEOFF`` at the start, to the start's height above that ground
+   (``start z - terrain(start)``, relative to home), param1 the minimum climb pitch of 15 degrees;
+2. ``MAV_CMD_NAV_WAYPOINT`` for every kept point after the start, altitude
+   ``z - terrain(start)`` relative to home, the acceptance radius in param2; the last one is the
+   goal;
 3. the end action: ``loiter`` (``NAV_LOITER_UNLIM`` at the goal, radius 0 = the vehicle's default),
    ``rtl`` (``NAV_RETURN_TO_LAUNCH``), ``land`` (``NAV_LAND`` at the goal, at ground level) or
    ``none``.
+
+The altitude frame.  Every altitude after home is ``MAV_FRAME_GLOBAL_RELATIVE_ALT``: metres above
+home, with home the ground under the start.  ArduPilot and PX4 overwrite item 0 with the point
+where the vehicle arms; armed on that ground, it flies each waypoint at ``origin.alt + z`` above
+MSL, the plan's own height.  Relative rather than ``MAV_FRAME_GLOBAL`` because the scenario's
+terrain and heights are relative to ``origin.alt`` (the vehicle's barometric height above its
+arming point keeps them exact even when ALT or the GPS altitude is metres off), and because the
+relative frame is the one every ground station and autopilot handles alike (QGroundControl's
+"Relative" altitude mode, ``globalPlanAltitudeMode`` 1).  The price: armed anywhere else, the
+whole mission shifts by the difference in ground height, so the vehicle must be armed at the
+planned home.
 
 No-fly zones become exclusion circles (``MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION``, radius in metres).
 When the reduced mission would exceed ``max_items``, the tolerance is loosened until it fits, and
@@ -257,16 +270,16 @@ def build_mission(
     kept, notes = _fit_items(checker, max_items - fixed)
     if not plan.feasible:
         notes.append(f"the plan is not feasible (violation {plan.violation:.3g}); check it first")
-    start = pts[0]
     lat, lon = GeoFrame.for_scenario(origin, plan.scenario).to_geodetic(pts[:, 0], pts[:, 1])
+    ground = float(checker._ground(pts[:1])[0])  # home: the ground under the start
     items = [
-        MissionItem(MAV_CMD_NAV_WAYPOINT, MAV_FRAME_GLOBAL, lat[0], lon[0], origin.alt + start[2]),
+        MissionItem(MAV_CMD_NAV_WAYPOINT, MAV_FRAME_GLOBAL, lat[0], lon[0], origin.alt + ground),
         MissionItem(
             MAV_CMD_NAV_TAKEOFF,
             MAV_FRAME_GLOBAL_RELATIVE_ALT,
             lat[0],
             lon[0],
-            0.0,
+            pts[0, 2] - ground,
             (TAKEOFF_MIN_PITCH_DEG, 0.0, 0.0, 0.0),
         ),
     ]
@@ -276,12 +289,12 @@ def build_mission(
             MAV_FRAME_GLOBAL_RELATIVE_ALT,
             lat[k],
             lon[k],
-            pts[k, 2] - start[2],
+            pts[k, 2] - ground,
             (0.0, acceptance, 0.0, 0.0),
         )
         for k in kept[1:]
     ]
-    items += _end_items(end, lat[-1], lon[-1], pts[-1], start[2], checker)
+    items += _end_items(end, lat[-1], lon[-1], pts[-1], ground, checker)
     return Mission(
         items=[_finite(item) for item in items],
         fence=no_fly_fence(plan, origin),
@@ -329,11 +342,16 @@ def _fit_items(checker: _LegChecker, room: int) -> tuple[list[int], list[str]]:
     return fitted, [note]
 
 
-def _end_items(end, lat, lon, goal, start_z, checker) -> list[MissionItem]:
+def _end_items(end, lat, lon, goal, home_ground, checker) -> list[MissionItem]:
+    """The end action's items; altitudes relative to home, ``home_ground`` metres above z = 0."""
     if end == "loiter":
         return [
             MissionItem(
-                MAV_CMD_NAV_LOITER_UNLIM, MAV_FRAME_GLOBAL_RELATIVE_ALT, lat, lon, goal[2] - start_z
+                MAV_CMD_NAV_LOITER_UNLIM,
+                MAV_FRAME_GLOBAL_RELATIVE_ALT,
+                lat,
+                lon,
+                goal[2] - home_ground,
             )
         ]
     if end == "rtl":
@@ -341,7 +359,9 @@ def _end_items(end, lat, lon, goal, start_z, checker) -> list[MissionItem]:
     if end == "land":
         ground = float(checker._ground(goal[None, :])[0])
         return [
-            MissionItem(MAV_CMD_NAV_LAND, MAV_FRAME_GLOBAL_RELATIVE_ALT, lat, lon, ground - start_z)
+            MissionItem(
+                MAV_CMD_NAV_LAND, MAV_FRAME_GLOBAL_RELATIVE_ALT, lat, lon, ground - home_ground
+            )
         ]
     return []
 

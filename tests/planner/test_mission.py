@@ -140,14 +140,16 @@ def test_wpl_round_trip_through_mavwp(tmp_path):
     home, takeoff, *waypoints, loiter = items
     assert (home.seq, home.command, home.frame, home.current) == (0, 16, 0, 1)
     assert np.linalg.norm(local_m([home], plan.scenario)[0] - start[:2]) < LATLON_ROUNDING_M
-    assert home.z == pytest.approx(ORIGIN.alt + start[2], abs=1e-6)
+    ground = home_ground_m(plan)
+    assert home.z == pytest.approx(ORIGIN.alt + ground, abs=1e-6)  # on the ground under the start
+    assert takeoff.z == pytest.approx(start[2] - ground, abs=1e-6)  # up to the start's height
     assert (takeoff.command, takeoff.frame) == (22, 3)
     assert [w.command for w in waypoints] == [16] * len(waypoints)
     assert {w.frame for w in waypoints} == {3}
     assert {w.param2 for w in waypoints} == {50.0}  # the default acceptance radius
     assert (loiter.command, loiter.frame) == (17, 3)
 
-    xyz = np.column_stack([local_m(waypoints, plan.scenario), [w.z + start[2] for w in waypoints]])
+    xyz = np.column_stack([local_m(waypoints, plan.scenario), [w.z + ground for w in waypoints]])
     assert np.linalg.norm(xyz[-1] - goal) < 1.0
     assert np.linalg.norm(local_m([loiter], plan.scenario)[0] - goal[:2]) < 1.0
     spline = spline_points_m(plan, 2.0)
@@ -155,8 +157,8 @@ def test_wpl_round_trip_through_mavwp(tmp_path):
     assert max(to_spline) < 0.1 + LATLON_ROUNDING_M  # waypoints lie on the planned spline
     tolerance = 25.0
     assert leg_deviations(spline, np.vstack([start, xyz])).max() <= tolerance + 1.0
-    # altitudes are relative to home: the path flies at 400 m, home at the 150 m start
-    assert max(w.z for w in waypoints) == pytest.approx(250.0, abs=1.0)
+    # altitudes are relative to home on the ground: the path flies 400 m above z = 0
+    assert max(w.z for w in waypoints) == pytest.approx(400.0 - ground, abs=1.0)
 
 
 def test_tolerance_sets_the_waypoint_count_and_bounds_the_deviation():
@@ -171,7 +173,7 @@ def test_tolerance_sets_the_waypoint_count_and_bounds_the_deviation():
         xyz = np.column_stack(
             [
                 local_m(mission.items[2:-1], plan.scenario),
-                [w.alt + spline[0, 2] for w in mission.items[2:-1]],
+                [w.alt + home_ground_m(plan) for w in mission.items[2:-1]],
             ]
         )
         assert leg_deviations(spline, np.vstack([spline[0], xyz])).max() <= tolerance + 0.5
@@ -206,7 +208,7 @@ def test_legs_keep_the_terrain_clearance_over_a_hill():
     ground = sc.terrain_map.height(spline[:, 0] / 1000, spline[:, 1] / 1000) * 1000
     floor = min(sc.uav.min_clearance * 1000, (spline[:, 2] - ground).min())
     mission = build_mission(plan, ORIGIN, tolerance_m=2000.0)
-    start_z = spline[0, 2]
+    start_z = home_ground_m(plan)
     legs = np.column_stack(
         [
             local_m(mission.items[2:-1], plan.scenario),
@@ -254,10 +256,16 @@ def test_end_action(end, last_command):
     mission = build_mission(paper_plan(), ORIGIN, end=end)
     assert mission.items[-1].command == last_command
     assert len(mission.items) == 2 + mission.waypoints + (end != "none")
-    if end == "land":  # lands on the ground at the goal, 150 m below home
+    if end == "land":  # lands on the ground at the goal, relative to the ground at home
         assert mission.items[-1].alt == pytest.approx(
-            plan_ground_at_goal_m(paper_plan()) - 150.0, abs=1e-6
+            plan_ground_at_goal_m(paper_plan()) - home_ground_m(paper_plan()), abs=1e-6
         )
+
+
+def home_ground_m(plan):
+    """The terrain under the start, metres above local z = 0."""
+    s = plan.scenario.start
+    return float(plan.scenario.terrain_map.height(s.x, s.y)) * plan.scenario.metres_per_unit
 
 
 def plan_ground_at_goal_m(plan):
@@ -279,10 +287,11 @@ def test_a_planned_path_exports_within_tolerance(tmp_path, name):
     start = np.array(plan.path[0]) * mpu
     last = items[-2]
     assert np.linalg.norm(local_m([last], plan.scenario)[0] - goal[:2]) < 1.0
-    assert last.z == pytest.approx(goal[2] - start[2], abs=1e-3)
+    ground = home_ground_m(plan)
+    assert last.z == pytest.approx(goal[2] - ground, abs=1e-3)
     spline = spline_points_m(plan, 1.0)
     xyz = np.column_stack(
-        [local_m(items[2:-1], plan.scenario), [w.z + start[2] for w in items[2:-1]]]
+        [local_m(items[2:-1], plan.scenario), [w.z + ground for w in items[2:-1]]]
     )
     assert leg_deviations(spline, np.vstack([start, xyz])).max() <= 25.0 + 0.5
 
