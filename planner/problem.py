@@ -16,17 +16,28 @@ variable k mixes coordinates of unrelated waypoints.
 
 Cost ``f = C_radar + C_artillery + C_length`` (equations 2-5) and violation
 ``lambda = G_terrain + G_curvature + G_climb + G_no_fly`` (equations 6-8 plus the no-fly
-intrusion), each a sum over the samples:
+intrusion).  The paper's index ``i`` runs over the *segments* of the path; ours are the
+``samples - 1`` legs between consecutive samples, and each sum below is over those legs, except
+curvature, which is a property of the curve at each sample:
 
-- radar/artillery: ``w * sqrt(R^2 - d^2)`` for each sample within horizontal distance ``d <= R``
-  of a threat centre (threats are vertical cylinders);
+- radar/artillery: ``w * sqrt(R^2 - d^2)`` for each leg and each threat with ``d <= R``, ``d``
+  the horizontal distance from the threat's centre to the nearest point of the leg (threats are
+  vertical cylinders).  Under equations 3-4 ``d_{i,k}`` is "the distance between the i-th
+  segment of a path and the k-th radar", so a leg that crosses a circle between two samples is
+  never free.  ``path.threat_distance: "sample"`` keeps the first reading, the distance from
+  each of the ``samples`` points, which lets samples sit just outside a circle while the leg
+  between them cuts through; it is there to reproduce the old figures;
 - length: the 3D length of the sampled polyline;
-- terrain: ``H_map(x, y) + h_min - z`` where positive (the paper writes it with the sign flipped);
-- curvature: ``c - c_max`` where positive, ``c = |r' x r''| / |r'|^3`` in 1/unit;
+- terrain: per leg, the worst depth of the leg below ``H_map + h_min`` over every map cell it
+  crosses, the altitude linear along the leg (exact for the map matrix: within a cell the leg
+  is lowest where it enters or leaves it).  The paper's ``g_i`` is one number per segment; the
+  worst depth is the segment's version of its point depth (the paper writes it with the sign
+  flipped) and, like it, is 0 exactly when the leg clears the terrain everywhere;
+- curvature: ``c - c_max`` where positive, ``c = |r' x r''| / |r'|^3`` in 1/unit, per sample;
 - climb: ``|theta| - theta_max`` in **radians** where positive, ``theta = atan(|dz| / |dxy|)`` per
-  sample segment (the paper gives no unit; radians keep the term on the scale of the others);
-- no-fly: ``R - d_seg`` where positive, ``d_seg`` the horizontal distance from the zone centre to
-  each segment of the sampled polyline, so a leg that clips a zone between two samples counts.
+  leg (the paper gives no unit; radians keep the term on the scale of the others);
+- no-fly: ``R - d`` where positive, ``d`` the horizontal distance from the zone centre to each
+  leg, so a leg that clips a zone between two samples counts.
 """
 
 from __future__ import annotations
@@ -43,6 +54,7 @@ from planner.scenario import Scenario
 TERMS = ("radar", "artillery", "length", "terrain", "curvature", "climb", "no_fly")
 COST_TERMS = TERMS[:3]
 CONSTRAINT_TERMS = TERMS[3:]
+TERRAIN_SHIFT = 3  # tiles of 2**3 cells a side, whose highest cell lets a leg skip the walk
 
 
 class PathProblem:
@@ -62,6 +74,8 @@ class PathProblem:
         self._axis = axis / norm if norm > 0 else np.array([1.0, 0.0])
         self.basis = SplineBasis.build(self.n_free + 2, scenario.path.samples)
         self.terrain = scenario.terrain_map
+        self._block_max = block_max(self.terrain.heights, 1 << TERRAIN_SHIFT)
+        self._by_leg = scenario.path.threat_distance == "segment"
         self._radars = _circles(scenario.radars, weighted=True)
         self._artillery = _circles(scenario.artillery, weighted=True)
         self._no_fly = _circles(scenario.no_fly_zones, weighted=False)
@@ -120,8 +134,9 @@ class PathProblem:
 
     def _kernel(self, curve: np.ndarray, samples: int) -> np.ndarray:
         t = self.terrain
+        grid = t.heights, t.x0, t.y0, t.cell, self._block_max, TERRAIN_SHIFT
         limits = self._radars, self._artillery, self._no_fly, self._limits
-        return _terms_kernel(curve, samples, t.heights, t.x0, t.y0, t.cell, *limits)
+        return _terms_kernel(curve, samples, *grid, *limits, self._by_leg)
 
     def evaluate(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Cost f (P,) and total violation lambda (P,); one row is one function evaluation."""
@@ -149,6 +164,14 @@ class PathProblem:
         """Length of the polyline ``path`` (samples, 3) flown inside radar and inside artillery
         circles (the union of each kind), computed exactly on the segments."""
         return {k: inside_length(path, c[:, :3]) for k, c in self.threat_circles.items()}
+
+
+def block_max(heights: np.ndarray, block: int) -> np.ndarray:
+    """The highest cell of each ``block`` x ``block`` tile of the map matrix."""
+    ny, nx = heights.shape
+    pad = np.full((-(-ny // block) * block, -(-nx // block) * block), -np.inf)
+    pad[:ny, :nx] = heights
+    return pad.reshape(pad.shape[0] // block, block, -1, block).max(axis=(1, 3))
 
 
 def _circles(items, weighted: bool) -> np.ndarray:
@@ -192,7 +215,9 @@ def inside_length(path: np.ndarray, circles: np.ndarray) -> float:
 
 
 @numba.njit(cache=True, fastmath=False)
-def _terms_kernel(curve, N, heights, x0, y0, cell, radars, artillery, no_fly, limits):
+def _terms_kernel(
+    curve, N, heights, x0, y0, cell, block_max, shift, radars, artillery, no_fly, limits, by_leg
+):
     # curve[i, p] is sample i of individual p; curve[N + i, p] its r', curve[2N + i, p] its r''
     P = curve.shape[1]
     ny, nx = heights.shape
@@ -201,21 +226,13 @@ def _terms_kernel(curve, N, heights, x0, y0, cell, radars, artillery, no_fly, li
     out = np.zeros((P, 7))
     for p in range(P):
         radar = art = length = terrain = curv = climb = nofly = 0.0
+        ci = _clamped_cell(curve[0, p, 0], x0, cell, nx)
+        cj = _clamped_cell(curve[0, p, 1], y0, cell, ny)
         for i in range(N):
             x, y, z = curve[i, p, 0], curve[i, p, 1], curve[i, p, 2]
-            for k in range(radars.shape[0]):
-                d2k = (x - radars[k, 0]) ** 2 + (y - radars[k, 1]) ** 2
-                if d2k <= radars[k, 2] ** 2:
-                    radar += radars[k, 3] * math.sqrt(radars[k, 2] ** 2 - d2k)
-            for k in range(artillery.shape[0]):
-                d2k = (x - artillery[k, 0]) ** 2 + (y - artillery[k, 1]) ** 2
-                if d2k <= artillery[k, 2] ** 2:
-                    art += artillery[k, 3] * math.sqrt(artillery[k, 2] ** 2 - d2k)
-            ci = min(max(int(math.floor((x - x0) / cell)), 0), nx - 1)
-            cj = min(max(int(math.floor((y - y0) / cell)), 0), ny - 1)
-            gap = heights[cj, ci] + h_min - z
-            if gap > 0:
-                terrain += gap
+            if not by_leg:
+                radar += _point_threat(x, y, radars)
+                art += _point_threat(x, y, artillery)
             ax, ay, az = curve[N + i, p, 0], curve[N + i, p, 1], curve[N + i, p, 2]
             bx, by, bz = curve[2 * N + i, p, 0], curve[2 * N + i, p, 1], curve[2 * N + i, p, 2]
             cx, cy, cz = ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
@@ -224,21 +241,35 @@ def _terms_kernel(curve, N, heights, x0, y0, cell, radars, artillery, no_fly, li
             # c > c_max tested without roots; the root only where the limit is broken
             if speed2 > 0 and cross2 > c_max * c_max * speed2 * speed2 * speed2:
                 curv += math.sqrt(cross2) / (speed2 * math.sqrt(speed2)) - c_max
-            if i + 1 < N:
-                sx = curve[i + 1, p, 0] - x
-                sy = curve[i + 1, p, 1] - y
-                sz = curve[i + 1, p, 2] - z
-                hxy2 = sx * sx + sy * sy
-                length += math.sqrt(hxy2 + sz * sz)
-                if sz * sz > tan2_max * hxy2:
-                    climb += math.atan2(abs(sz), math.sqrt(hxy2)) - theta_max
-                for k in range(no_fly.shape[0]):
-                    rx, ry = no_fly[k, 0] - x, no_fly[k, 1] - y
-                    t = (rx * sx + ry * sy) / hxy2 if hxy2 > 0 else 0.0
-                    t = min(max(t, 0.0), 1.0)
-                    dd = (rx - t * sx) ** 2 + (ry - t * sy) ** 2
-                    if dd < no_fly[k, 2] ** 2:
-                        nofly += no_fly[k, 2] - math.sqrt(dd)
+            if i + 1 == N:
+                continue
+            ex, ey, ez = curve[i + 1, p, 0], curve[i + 1, p, 1], curve[i + 1, p, 2]
+            sx, sy, sz = ex - x, ey - y, ez - z
+            hxy2 = sx * sx + sy * sy
+            length += math.sqrt(hxy2 + sz * sz)
+            if sz * sz > tan2_max * hxy2:
+                climb += math.atan2(abs(sz), math.sqrt(hxy2)) - theta_max
+            inv = 1.0 / hxy2 if hxy2 > 0 else 0.0
+            if by_leg:
+                radar += _leg_threat(x, y, sx, sy, inv, radars)
+                art += _leg_threat(x, y, sx, sy, inv, artillery)
+            for k in range(no_fly.shape[0]):
+                dd = _leg_distance2(x, y, sx, sy, inv, no_fly[k, 0], no_fly[k, 1])
+                if dd < no_fly[k, 2] ** 2:
+                    nofly += no_fly[k, 2] - math.sqrt(dd)
+            ce = _clamped_cell(ex, x0, cell, nx)
+            cf = _clamped_cell(ey, y0, cell, ny)
+            # Coarse test first: a leg whose lower end clears the highest tile of its bounding
+            # box clears every cell under it; only the others walk the cells.
+            top = -math.inf
+            for bj in range(min(cj, cf) >> shift, (max(cj, cf) >> shift) + 1):
+                for bi in range(min(ci, ce) >> shift, (max(ci, ce) >> shift) + 1):
+                    top = max(top, block_max[bj, bi])
+            if not min(z, ez) >= top + h_min:
+                depth = _leg_terrain_depth(x, y, z, sx, sy, sz, ci, cj, heights, x0, y0, cell)
+                if not depth + h_min <= 0:  # NaN passes on
+                    terrain += depth + h_min
+            ci, cj = ce, cf
         out[p, 0] = radar
         out[p, 1] = art
         out[p, 2] = length
@@ -247,3 +278,84 @@ def _terms_kernel(curve, N, heights, x0, y0, cell, radars, artillery, no_fly, li
         out[p, 5] = climb
         out[p, 6] = nofly
     return out
+
+
+@numba.njit(cache=True, inline="always")
+def _leg_distance2(x, y, sx, sy, inv, cx, cy):
+    """Squared horizontal distance from (cx, cy) to the leg (x, y) + t (sx, sy), t in [0, 1];
+    ``inv`` is 1 / (sx^2 + sy^2), or 0 for a vertical leg."""
+    rx, ry = cx - x, cy - y
+    t = min(max((rx * sx + ry * sy) * inv, 0.0), 1.0)
+    return (rx - t * sx) ** 2 + (ry - t * sy) ** 2
+
+
+@numba.njit(cache=True, inline="always")
+def _leg_threat(x, y, sx, sy, inv, threats):
+    total = 0.0
+    for k in range(threats.shape[0]):
+        r2 = threats[k, 2] ** 2
+        dd = _leg_distance2(x, y, sx, sy, inv, threats[k, 0], threats[k, 1])
+        if dd <= r2:
+            total += threats[k, 3] * math.sqrt(r2 - dd)
+    return total
+
+
+@numba.njit(cache=True, inline="always")
+def _point_threat(x, y, threats):
+    total = 0.0
+    for k in range(threats.shape[0]):
+        r2 = threats[k, 2] ** 2
+        dd = (x - threats[k, 0]) ** 2 + (y - threats[k, 1]) ** 2
+        if dd <= r2:
+            total += threats[k, 3] * math.sqrt(r2 - dd)
+    return total
+
+
+@numba.njit(cache=True)
+def _leg_terrain_depth(x, y, z, sx, sy, sz, ci, cj, heights, x0, y0, cell):
+    """The worst depth of the leg (x, y, z) + t (sx, sy, sz), t in [0, 1], below the map matrix
+    (the caller adds the clearance) over every cell it crosses; ``(ci, cj)`` is the start's cell.
+
+    A cell walk (Amanatides-Woo) in clamped cell indices: beyond the matrix a point takes the edge
+    cell, so only crossings between two cells of the matrix change the height.  Within a cell the
+    altitude is linear, so the leg is lowest where it enters or leaves the cell.
+    """
+    ny, nx = heights.shape
+    if not math.isfinite(x + y + z + sx + sy + sz):
+        return math.nan
+    step_i = 1 if sx > 0 else -1
+    step_j = 1 if sy > 0 else -1
+    t_next_i, dt_i = _first_crossing(x, sx, x0, cell, ci, step_i, nx)
+    t_next_j, dt_j = _first_crossing(y, sy, y0, cell, cj, step_j, ny)
+    worst = -math.inf
+    t_in = 0.0
+    for _ in range(nx + ny):  # a leg crosses at most nx + ny - 1 cells
+        t_out = min(t_next_i, t_next_j, 1.0)
+        worst = max(worst, heights[cj, ci] - min(z + sz * t_in, z + sz * t_out))
+        if t_out >= 1.0:
+            break
+        if t_next_i <= t_next_j:
+            ci += step_i
+            more = ci < nx - 1 if step_i > 0 else ci > 0
+            t_next_i = t_next_i + dt_i if more else math.inf
+        else:
+            cj += step_j
+            more = cj < ny - 1 if step_j > 0 else cj > 0
+            t_next_j = t_next_j + dt_j if more else math.inf
+        t_in = t_out
+    return worst
+
+
+@numba.njit(cache=True, inline="always")
+def _clamped_cell(v, v0, cell, n):
+    return min(max(int(math.floor((v - v0) / cell)), 0), n - 1)
+
+
+@numba.njit(cache=True, inline="always")
+def _first_crossing(v, dv, v0, cell, c, step, n):
+    """Leg parameter of the first boundary that moves the clamped cell index ``c`` by ``step``,
+    and the parameter distance between boundaries (inf where none is crossed)."""
+    if dv == 0 or (step > 0 and c == n - 1) or (step < 0 and c == 0):
+        return math.inf, math.inf
+    edge = v0 + (c + 1) * cell if step > 0 else v0 + c * cell
+    return max((edge - v) / dv, 0.0), cell / abs(dv)

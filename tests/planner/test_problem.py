@@ -3,10 +3,12 @@ import math
 import numpy as np
 import pytest
 
+from planner.errors import UserError
 from planner.problem import TERMS, PathProblem, inside_length
 from planner.scenario import load_scenario, parse_scenario
 
 from .conftest import flat_scenario
+from .reference_terms import leg_terrain_depths
 
 
 def terms(problem, pos, d1=None, d2=None) -> dict:
@@ -20,22 +22,47 @@ def terms(problem, pos, d1=None, d2=None) -> dict:
 LINE = [[-2, 0, 1], [-1, 0, 1], [0, 0, 1], [1, 0, 1], [2, 0, 1]]
 
 
-def test_radar_through_the_centre():
-    # sqrt(5 - d^2) at d = 2, 1, 0, 1, 2: 1 + 2 + sqrt(5) + 2 + 1, times the weight 2
-    p = PathProblem(
-        parse_scenario(
-            flat_scenario(radars=[{"x": 0, "y": 0, "radius": math.sqrt(5), "weight": 2.0}])
-        )
-    )
+def radar_problem(reading=None, **radar):
+    path = {"control_points": 3, "samples": 5}
+    if reading:
+        path["threat_distance"] = reading
+    return PathProblem(parse_scenario(flat_scenario(radars=[radar], path=path)))
+
+
+def test_radar_through_the_centre_by_segment():
+    # legs [-2,-1], [-1,0], [0,1], [1,2]: nearest points at d = 1, 0, 0, 1 -> 2 + 2 sqrt(5),
+    # summed over the 4 legs (samples - 1), times the weight 2
+    p = radar_problem(x=0, y=0, radius=math.sqrt(5), weight=2.0)
     t = terms(p, LINE)
-    assert t["radar"] == pytest.approx(2 * (6 + math.sqrt(5)))
+    assert t["radar"] == pytest.approx(2 * (4 + 2 * math.sqrt(5)))
     assert t["artillery"] == 0 and t["length"] == pytest.approx(4.0)
 
 
-def test_artillery_counts_only_samples_within_range():
+def test_radar_through_the_centre_by_sample_point():
+    # sqrt(5 - d^2) at d = 2, 1, 0, 1, 2: 1 + 2 + sqrt(5) + 2 + 1, times the weight 2
+    p = radar_problem("sample", x=0, y=0, radius=math.sqrt(5), weight=2.0)
+    assert terms(p, LINE)["radar"] == pytest.approx(2 * (6 + math.sqrt(5)))
+
+
+def test_a_leg_crossing_a_circle_between_two_samples_is_not_free():
+    # every sample is 0.6 or more from (0.5, 0.3), outside the radius 0.5; the leg (0,0)-(1,0)
+    # passes at 0.3: sqrt(0.25 - 0.09) = 0.4
+    pos = np.asarray(LINE, float)
+    assert np.all(np.hypot(pos[:, 0] - 0.5, pos[:, 1] - 0.3) > 0.5)
+    assert terms(radar_problem(x=0.5, y=0.3, radius=0.5), LINE)["radar"] == pytest.approx(0.4)
+    assert terms(radar_problem("sample", x=0.5, y=0.3, radius=0.5), LINE)["radar"] == 0
+    assert inside_length(pos, np.array([[0.5, 0.3, 0.5]])) == pytest.approx(0.8)
+
+
+def test_artillery_by_segment_counts_the_nearest_point_of_each_leg():
     p = PathProblem(parse_scenario(flat_scenario(artillery=[{"x": 2, "y": 0.6, "radius": 1.0}])))
-    # only (2, 0): d = 0.6 -> sqrt(1 - 0.36) = 0.8; (1, 0) is at d = 1.166 > 1
+    # only the leg (1,0)-(2,0) comes within 1: nearest (2, 0) at d = 0.6 -> 0.8
     assert terms(p, LINE)["artillery"] == pytest.approx(0.8)
+
+
+def test_threat_distance_is_validated():
+    with pytest.raises(UserError, match="path.threat_distance"):
+        parse_scenario(flat_scenario(path={"threat_distance": "centre"}))
 
 
 def test_climb_at_a_known_angle():
@@ -49,18 +76,60 @@ def test_climb_at_a_known_angle():
     assert terms(p, pos[::-1])["climb"] == pytest.approx(4 * math.radians(10))
 
 
+def ridge_problem(cells: dict[tuple[int, int], float], cell=1.0, origin=(-10, -10), n=20):
+    heights = [[0.0] * n for _ in range(n)]
+    for (j, i), h in cells.items():
+        heights[j][i] = h
+    grid = {"type": "grid", "origin": list(origin), "cell": cell, "heights": heights}
+    return PathProblem(parse_scenario(flat_scenario(terrain=grid)))
+
+
 def test_terrain_violation_is_the_depth_below_clearance():
-    heights = [[0.0] * 20 for _ in range(20)]
-    heights[10][10] = 1.5  # the cell [0, 1) x [0, 1)
-    p = PathProblem(
-        parse_scenario(
-            flat_scenario(
-                terrain={"type": "grid", "origin": [-10, -10], "cell": 1.0, "heights": heights}
-            )
-        )
-    )
-    # the sample (0, 0, 1) sits in that cell: 1.5 + 0.1 - 1 = 0.6
+    p = ridge_problem({(10, 10): 1.5})  # the cell [0, 1) x [0, 1)
+    # the sample (0, 0, 1) sits in that cell: 1.5 + 0.1 - 1 = 0.6.  The leg before it only
+    # touches the cell's edge at its end; each leg owns its start, so the depth counts once.
     assert terms(p, LINE)["terrain"] == pytest.approx(0.6)
+
+
+def test_a_leg_dipping_into_a_ridge_between_two_samples_is_infeasible():
+    # cells of 0.25: the ridge [0.5, 0.75) x [0, 0.25) lies between the samples at x = 0 and 1;
+    # the leg climbs from z 1 to 2, so it is lowest where it enters the ridge, at z 1.5
+    p = ridge_problem({(40, 42): 1.7}, cell=0.25, n=80)
+    pos = [[-2, 0.1, 1], [-1, 0.1, 1], [0, 0.1, 1], [1, 0.1, 2], [2, 0.1, 2]]
+    heights_at_samples = p.terrain.height(np.array(pos)[:, 0], np.array(pos)[:, 1])
+    assert np.all(heights_at_samples == 0)
+    assert terms(p, pos)["terrain"] == pytest.approx(1.7 + 0.1 - 1.5)
+
+
+def test_terrain_counts_the_worst_cell_of_each_leg_once():
+    # two ridge cells on the leg (0,0)-(1,0) (cells of 0.25): the higher one decides
+    p = ridge_problem({(40, 41): 1.2, (40, 42): 1.4}, cell=0.25, n=80)
+    assert terms(p, LINE)["terrain"] == pytest.approx(1.4 + 0.1 - 1)
+
+
+def test_terrain_on_legs_agrees_with_an_exact_cut_on_random_grids():
+    rng = np.random.default_rng(7)
+    for trial in range(30):
+        nx, ny = rng.integers(1, 40, size=2)  # beyond one 8-cell tile: the coarse test skips
+        cell = rng.uniform(0.2, 2.0)
+        heights = rng.uniform(0, 3, size=(ny, nx))
+        if trial % 3 == 0:
+            heights[rng.integers(ny), :] = 6.0  # a wall: legs often cross it between samples
+        origin = rng.uniform(-6, 0, size=2)
+        grid = {
+            "type": "grid",
+            "origin": origin.tolist(),
+            "cell": cell,
+            "heights": heights.tolist(),
+        }
+        doc = flat_scenario(
+            terrain=grid, start={"x": -5, "y": 0, "z": 9}, goal={"x": 5, "y": 0, "z": 9}
+        )
+        p = PathProblem(parse_scenario(doc))
+        # legs that run beyond the matrix too, where points take the edge cell
+        pos = np.column_stack([rng.uniform(-10, 10, (6, 2)), rng.uniform(0, 7, 6)])
+        expected = leg_terrain_depths(pos, (heights, *origin, cell), 0.1).sum()
+        assert terms(p, pos)["terrain"] == pytest.approx(expected, rel=1e-9, abs=1e-12)
 
 
 def test_no_fly_counts_a_leg_that_clips_a_zone_between_samples():
