@@ -4,11 +4,17 @@ from __future__ import annotations
 
 import numpy as np
 
+from planner.errors import UserError
 from planner.optimizers import minimize
 from planner.problem import CONSTRAINT_TERMS, COST_TERMS, TERMS, PathProblem
+from planner.routes import seed_run
 from planner.scenario import Scenario
 
 HISTORY_POINTS = 200
+RACE_FE = 0  # FEs of the short seeded run per corridor (0: one FE each), chosen on the suite
+
+
+INITS = ("routes", "random")
 
 
 def make_plan(
@@ -17,17 +23,50 @@ def make_plan(
     seed: int = 1,
     max_fe: int = 20000,
     progress=None,
+    init: str = "routes",
 ) -> dict:
     """Run ``algorithm`` on ``scenario`` and return the plan document as a JSON-ready dict.
 
-    ``progress``, if given, is called as ``progress(evaluations_used, max_fe)`` during the run.
+    ``init="routes"`` (the default) seeds the run from the route stage
+    (:mod:`planner.routes`): its FEs come out of ``max_fe`` and its time is in ``runtime_s``;
+    ``init="random"`` is the paper's random initial population.  ``progress``, if given, is
+    called as ``progress(evaluations_used, max_fe)`` during the run.
     """
     problem = PathProblem(scenario)
-    result = minimize(problem, algorithm, seed=seed, max_fe=max_fe, progress=progress)
-    return plan_document(problem, result)
+    result, seeding = seeded_minimize(problem, algorithm, seed, max_fe, progress, init)
+    return plan_document(problem, result, seeding)
 
 
-def plan_document(problem: PathProblem, result) -> dict:
+def seeded_minimize(problem, algorithm, seed, max_fe, progress=None, init="routes"):
+    """One run, seeded from the route stage or not: ``(result, seeding)``, where ``result``
+    counts the stage's FEs and time in its ``evaluations`` and ``runtime_s`` and ``seeding`` is
+    None for a random initialisation."""
+    if init not in INITS:
+        raise UserError(f"init: unknown {init!r}; choose from {', '.join(INITS)}")
+    if init == "random":
+        return minimize(problem, algorithm, seed=seed, max_fe=max_fe, progress=progress), None
+    seeding = seed_run(problem, algorithm, seed, max_fe, race_fe=RACE_FE)
+    used = seeding.evaluations
+
+    def shifted(done, total):
+        progress(done + used, total + used)
+
+    result = minimize(
+        problem,
+        algorithm,
+        seed=seed,
+        max_fe=max_fe - used,
+        progress=shifted if progress else None,
+        x0=seeding.x0,
+    )
+    result.evaluations += used
+    result.runtime_s += seeding.runtime_s
+    if len(result.history):
+        result.history = result.history + np.array([used, 0.0, 0.0])
+    return result, seeding
+
+
+def plan_document(problem: PathProblem, result, seeding=None) -> dict:
     x = result.x[None]
     terms = dict(zip(TERMS, problem.terms(x)[0].tolist(), strict=True))
     path = problem.curve(x)[0][0]
@@ -46,6 +85,8 @@ def plan_document(problem: PathProblem, result) -> dict:
         "control_points": problem.control_points(x)[0].tolist(),
         "path": path.tolist(),
         "history": thin_history(result.history).tolist(),
+        "init": "random" if seeding is None else "routes",
+        "route_stage": None if seeding is None else seeding.document(),
     }
 
 

@@ -1,5 +1,6 @@
-"""The optimizers, by name. Each is ``fn(problem, *, seed, max_fe, progress=None, **options) ->
-OptimizeResult`` over the same problem protocol (:mod:`planner.optimizers.base`)."""
+"""The optimizers, by name. Each is ``fn(problem, *, seed, max_fe, progress=None, x0=None,
+**options) -> OptimizeResult`` over the same problem protocol (:mod:`planner.optimizers.base`);
+``x0`` (k, D) are individuals placed first in the initial population (the rest random)."""
 
 from __future__ import annotations
 

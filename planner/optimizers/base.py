@@ -125,11 +125,22 @@ def one_to_one(X, f, v, new, fn, vn, eps):
     return X, f, v
 
 
-def initial_population(problem: Problem, n: int, rng: np.random.Generator) -> np.ndarray:
-    """The problem's own sampler when it has one, else uniform in the bounds."""
+def initial_population(
+    problem: Problem, n: int, rng: np.random.Generator, x0: np.ndarray | None = None
+) -> np.ndarray:
+    """The problem's own sampler when it has one, else uniform in the bounds.
+
+    ``x0`` (k, D), if given, takes the first k places (clipped to the bounds, in the problem's
+    normal form); the rest are drawn as without it, so the random part is the same draw."""
     if hasattr(problem, "sample"):
-        return problem.sample(n, rng)
-    return rng.uniform(problem.lower, problem.upper, size=(n, len(problem.lower)))
+        X = problem.sample(n, rng)
+    else:
+        X = rng.uniform(problem.lower, problem.upper, size=(n, len(problem.lower)))
+    if x0 is not None and len(x0):
+        seeds = np.clip(np.atleast_2d(np.asarray(x0, dtype=float)), problem.lower, problem.upper)
+        k = min(len(seeds), n)
+        X[:k] = canonical(problem, seeds[:k])
+    return X
 
 
 def canonical(problem: Problem, X: np.ndarray) -> np.ndarray:

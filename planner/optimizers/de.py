@@ -31,26 +31,30 @@ def de(
     cr: float = 1.0,
     epsilon: EpsilonSchedule = DEFAULT_SCHEDULE,
     progress=None,
+    x0: np.ndarray | None = None,
 ) -> OptimizeResult:
     """Minimise ``problem`` with DE/rand/1/bin."""
-    return _DE(problem, seed, max_fe, pop_size, f, cr, epsilon, progress).run()
+    return _DE(problem, seed, max_fe, pop_size, f, cr, epsilon, progress, x0).run()
 
 
 class _DE:
     name = "de"
 
-    def __init__(self, problem, seed, max_fe, pop_size, f, cr, epsilon, progress):
+    def __init__(self, problem, seed, max_fe, pop_size, f, cr, epsilon, progress, x0):
         if pop_size < 4:
             raise ValueError("DE/rand/1 needs a population of at least 4")
         self.problem = problem
         self.seed = seed
         self.rng = np.random.default_rng(seed)
         self.budget = Budget(problem, max_fe, progress)
+        self.x0 = x0
         self.pop_size, self.f, self.cr = pop_size, f, cr
         self.schedule = epsilon
 
     def run(self) -> OptimizeResult:
-        X, f, v = self.budget.evaluate(initial_population(self.problem, self.pop_size, self.rng))
+        X, f, v = self.budget.evaluate(
+            initial_population(self.problem, self.pop_size, self.rng, self.x0)
+        )
         eps = self.schedule.initial(v)
         while not self.budget.exhausted:
             r1, r2, r3 = distinct_others(len(X), 3, self.rng)

@@ -41,28 +41,32 @@ def ga(
     dis_m: float = 20.0,
     epsilon: EpsilonSchedule = DEFAULT_SCHEDULE,
     progress=None,
+    x0: np.ndarray | None = None,
 ) -> OptimizeResult:
     """Minimise ``problem`` with a real-coded GA (SBX + polynomial mutation)."""
     return _GA(
-        problem, seed, max_fe, pop_size, (pro_c, dis_c), (pro_m, dis_m), epsilon, progress
+        problem, seed, max_fe, pop_size, (pro_c, dis_c), (pro_m, dis_m), epsilon, progress, x0
     ).run()
 
 
 class _GA:
     name = "ga"
 
-    def __init__(self, problem, seed, max_fe, pop_size, crossover, mutation, epsilon, progress):
+    def __init__(self, problem, seed, max_fe, pop_size, crossover, mutation, epsilon, progress, x0):
         self.problem = problem
         self.seed = seed
         self.rng = np.random.default_rng(seed)
         self.budget = Budget(problem, max_fe, progress)
+        self.x0 = x0
         self.pop_size = pop_size
         self.pro_c, self.dis_c = crossover
         self.pro_m, self.dis_m = mutation
         self.schedule = epsilon
 
     def run(self) -> OptimizeResult:
-        X, f, v = self.budget.evaluate(initial_population(self.problem, self.pop_size, self.rng))
+        X, f, v = self.budget.evaluate(
+            initial_population(self.problem, self.pop_size, self.rng, self.x0)
+        )
         eps = self.schedule.initial(v)
         while not self.budget.exhausted:
             parents = X[self._tournament(f, v, eps)]

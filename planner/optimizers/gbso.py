@@ -63,6 +63,7 @@ def gbso(
     reinit_spread: float = 1e-3,
     epsilon: EpsilonSchedule = DEFAULT_SCHEDULE,
     progress=None,
+    x0: np.ndarray | None = None,
 ) -> OptimizeResult:
     """Minimise ``problem`` with GBSO; the defaults are the paper's Table 4 where it gives them."""
     probs = (p_one_cluster, p_one_center, p_two_centers)
@@ -78,6 +79,7 @@ def gbso(
         reinit_spread,
         epsilon,
         progress,
+        x0,
     ).run()
 
 
@@ -97,11 +99,13 @@ class _GBSO:
         reinit_spread,
         epsilon,
         progress,
+        x0,
     ):
         self.problem = problem
         self.seed = seed
         self.rng = np.random.default_rng(seed)
         self.budget = Budget(problem, max_fe, progress)
+        self.x0 = x0
         self.pop_size, self.m, self.probs, self.c_range = pop_size, m, probs, c_range
         self.range = problem.upper - problem.lower
         self.step = step_fraction * self.range
@@ -110,7 +114,9 @@ class _GBSO:
         self.reinits = 0
 
     def run(self) -> OptimizeResult:
-        X, f, v = self.budget.evaluate(initial_population(self.problem, self.pop_size, self.rng))
+        X, f, v = self.budget.evaluate(
+            initial_population(self.problem, self.pop_size, self.rng, self.x0)
+        )
         eps = self.schedule.initial(v)
         while not self.budget.exhausted:
             order = eps_order(f, v, eps)

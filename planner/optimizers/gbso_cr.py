@@ -74,6 +74,7 @@ def gbso_cr(
     step_fraction: float = 0.12,
     epsilon: EpsilonSchedule = DEFAULT_SCHEDULE,
     progress=None,
+    x0: np.ndarray | None = None,
 ) -> OptimizeResult:
     """Minimise ``problem`` with GBSO-CR; the defaults are the paper's Table 4."""
     return _GBSOCR(
@@ -87,6 +88,7 @@ def gbso_cr(
         step_fraction,
         epsilon,
         progress,
+        x0,
     ).run()
 
 
@@ -94,18 +96,21 @@ class _GBSOCR:
     name = "gbso-cr"
 
     def __init__(
-        self, problem, seed, max_fe, pop_size, m, cr, probs, step_fraction, epsilon, progress
+        self, problem, seed, max_fe, pop_size, m, cr, probs, step_fraction, epsilon, progress, x0
     ):
         self.problem = problem
         self.seed = seed
         self.rng = np.random.default_rng(seed)
         self.budget = Budget(problem, max_fe, progress)
+        self.x0 = x0
         self.pop_size, self.m, self.cr, self.probs = pop_size, m, cr, probs
         self.step = step_fraction * (problem.upper - problem.lower)
         self.schedule = epsilon
 
     def run(self) -> OptimizeResult:
-        X, f, v = self.budget.evaluate(initial_population(self.problem, self.pop_size, self.rng))
+        X, f, v = self.budget.evaluate(
+            initial_population(self.problem, self.pop_size, self.rng, self.x0)
+        )
         eps = self.schedule.initial(v)
         while not self.budget.exhausted:
             order = eps_order(f, v, eps)

@@ -49,9 +49,10 @@ def shade(
     p_max: float = 0.2,
     epsilon: EpsilonSchedule = DEFAULT_SCHEDULE,
     progress=None,
+    x0: np.ndarray | None = None,
 ) -> OptimizeResult:
     """Minimise ``problem`` with SHADE."""
-    return _SHADE(problem, seed, max_fe, pop_size, memory_size, p_max, epsilon, progress).run()
+    return _SHADE(problem, seed, max_fe, pop_size, memory_size, p_max, epsilon, progress, x0).run()
 
 
 def update_memory(m_cr, m_f, k, s_cr, s_f, improvement):
@@ -81,13 +82,14 @@ def improvement(f, v, fn, vn, eps) -> np.ndarray:
 class _SHADE:
     name = "shade"
 
-    def __init__(self, problem, seed, max_fe, pop_size, memory_size, p_max, epsilon, progress):
+    def __init__(self, problem, seed, max_fe, pop_size, memory_size, p_max, epsilon, progress, x0):
         if pop_size < 4:
             raise ValueError("SHADE needs a population of at least 4")
         self.problem = problem
         self.seed = seed
         self.rng = np.random.default_rng(seed)
         self.budget = Budget(problem, max_fe, progress)
+        self.x0 = x0
         self.pop_size, self.p_max = pop_size, p_max
         self.m_cr = np.full(memory_size, 0.5)
         self.m_f = np.full(memory_size, 0.5)
@@ -96,7 +98,9 @@ class _SHADE:
         self.schedule = epsilon
 
     def run(self) -> OptimizeResult:
-        X, f, v = self.budget.evaluate(initial_population(self.problem, self.pop_size, self.rng))
+        X, f, v = self.budget.evaluate(
+            initial_population(self.problem, self.pop_size, self.rng, self.x0)
+        )
         eps = self.schedule.initial(v)
         while not self.budget.exhausted:
             cr, F = self._parameters(len(X))

@@ -1,0 +1,389 @@
+"""The route stage: a global search over a coarse 2D graph of the scenario, which settles the
+corridor, before GBSO-CR refines the path in the continuous space.
+
+GBSO-CR's population of 25 settles in the first good corridor it finds; on scenarios it was never
+tuned for that corridor is 20-60 % worse one time in three.  A shortest-path search on a grid
+sees every way around the obstacles at once.
+
+- **Graph.**  A grid of ``cells`` squares along the longer side of the bounds, 16-connected
+  (the 8 neighbours and the 8 knight moves).  Edges never go backwards along the start-goal
+  axis: the genotype decodes its waypoints in order along that axis (:mod:`planner.problem`),
+  so a route that doubles back cannot be represented.  Walls: cells within a no-fly zone grown
+  by ``grow`` of the longer side, and cells whose highest terrain plus the clearance is above
+  the ceiling; an edge is open when its end cells and the cells at 1/4, 1/2 and 3/4 of it are.
+- **Edge cost.**  ``length * (1 + threat density)``: the density is the paper's per-leg threat
+  cost ``w sqrt(R^2 - d^2)`` divided by the nominal leg length ``L / (samples - 1)`` (``L`` the
+  start-goal distance), with ``d`` the distance from the threat centre to the nearest point of
+  a leg centred on the cell (the segment reading); the mean over the edge's five cells.
+- **Diversity.**  After each corridor, the cost of the edges within a band of ``band`` of the
+  longer side around it is doubled and the search runs again; a corridor whose mean distance
+  to an earlier one is below ``duplicate`` of the longer side is dropped.
+- **Control points.**  Each corridor is fitted by least squares with the planner's own clamped
+  B-spline (start and goal fixed), at the corridor's chord-length parameters.  The altitude of
+  each free control point is the highest terrain under the fitted curve over the span of that
+  control point's basis function (so the curve, a convex combination, clears it) plus the
+  clearance plus ``margin`` of the z range, then raised where needed so that no leg of the
+  control polygon climbs or sinks steeper than ``slope`` of the climb limit.
+
+``scipy.sparse.csgraph.dijkstra`` does the search; everything else is numpy over whole arrays.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy import ndimage
+from scipy.interpolate import BSpline
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import dijkstra
+
+from planner.path import clamped_knots
+
+OFFSETS = np.array(  # (di, dj): steps in x, y
+    [(1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (1, -1), (-1, 1), (-1, -1)]
+    + [(1, 2), (2, 1), (-1, 2), (-2, 1), (1, -2), (2, -1), (-1, -2), (-2, -1)]
+)
+PROBES = (0.25, 0.5, 0.75)  # where an edge's inner cells are checked
+
+
+@dataclass(frozen=True)
+class RouteOptions:
+    cells: int = 200
+    corridors: int = 4
+    grow: float = 0.01
+    band: float = 0.03
+    duplicate: float = 0.02
+    margin: float = 0.05
+    slope: float = 0.8
+
+
+@dataclass
+class Grid:
+    """The coarse model: cell (j, i) is centred at ``(x0 + (i + .5) cell, y0 + (j + .5) cell)``."""
+
+    x0: float
+    y0: float
+    cell: float
+    shape: tuple[int, int]
+    no_fly: np.ndarray  # (ny, nx) bool walls
+    terrain: np.ndarray  # (ny, nx) bool walls: terrain + clearance above the ceiling
+    density: np.ndarray  # (ny, nx) threat cost per unit length
+
+    @property
+    def wall(self) -> np.ndarray:
+        return self.no_fly | self.terrain
+
+    def index(self, x: float, y: float) -> tuple[int, int]:
+        ny, nx = self.shape
+        i = min(max(int((x - self.x0) // self.cell), 0), nx - 1)
+        j = min(max(int((y - self.y0) // self.cell), 0), ny - 1)
+        return j, i
+
+    def centres(self, j, i) -> np.ndarray:
+        return np.stack([self.x0 + (i + 0.5) * self.cell, self.y0 + (j + 0.5) * self.cell], -1)
+
+
+@dataclass
+class RouteStage:
+    """What the stage found: corridors (polylines in x, y), their graph costs, and the seed
+    vectors fitted to them, in the order found (cheapest first).  ``blocked`` is set, and the
+    lists are empty, when no corridor reaches the goal."""
+
+    corridors: list[np.ndarray] = field(default_factory=list)
+    graph_costs: list[float] = field(default_factory=list)
+    seeds: np.ndarray | None = None
+    blocked: dict | None = None
+
+
+def build_grid(scenario, options: RouteOptions = RouteOptions()) -> Grid:
+    b = scenario.bounds
+    width, height = b.x[1] - b.x[0], b.y[1] - b.y[0]
+    side = max(width, height)
+    cell = side / options.cells
+    nx, ny = max(1, math.ceil(width / cell)), max(1, math.ceil(height / cell))
+    grid = Grid(b.x[0], b.y[0], cell, (ny, nx), None, None, None)
+    jj, ii = np.mgrid[0:ny, 0:nx]
+    xy = grid.centres(jj, ii)
+    grid.no_fly = _no_fly_walls(scenario, xy, options.grow * side)
+    ceiling = b.z[1] - scenario.uav.min_clearance
+    grid.terrain = _cell_max_terrain(scenario, grid) > ceiling
+    for end in (scenario.start, scenario.goal):  # the end cells are open: the scenario says so
+        grid.terrain[grid.index(end.x, end.y)] = False
+    grid.density = _threat_density(scenario, xy)
+    return grid
+
+
+def _no_fly_walls(scenario, xy: np.ndarray, grow: float) -> np.ndarray:
+    zones = np.array([[z.x, z.y, z.radius] for z in scenario.no_fly_zones]).reshape(-1, 3)
+    d = np.hypot(xy[..., None, 0] - zones[:, 0], xy[..., None, 1] - zones[:, 1])
+    # Grown zones, except near start and goal, which may lie just outside a zone.
+    ends = np.array([[scenario.start.x, scenario.start.y], [scenario.goal.x, scenario.goal.y]])
+    near_end = np.hypot(*(xy[..., None, :] - ends).transpose(3, 0, 1, 2)).min(-1) < 3 * grow
+    radius = zones[:, 2] + np.where(near_end, 0.0, grow)[..., None]
+    return (d < radius).any(-1)
+
+
+def _cell_max_terrain(scenario, grid: Grid, sub: int = 4) -> np.ndarray:
+    """Highest terrain in each coarse cell, looked up on a ``sub`` x ``sub`` lattice per cell
+    (finer when the terrain cells are finer than that), then over the 8 neighbours."""
+    terrain = scenario.terrain_map
+    ny, nx = grid.shape
+    k = max(sub, math.ceil(grid.cell / terrain.cell))
+    offs = (np.arange(k) + 0.5) / k
+    x = grid.x0 + (np.arange(nx)[:, None] + offs).ravel() * grid.cell
+    y = grid.y0 + (np.arange(ny)[:, None] + offs).ravel() * grid.cell
+    h = terrain.height(x[None, :], y[:, None]).reshape(ny, k, nx, k).max(axis=(1, 3))
+    return ndimage.maximum_filter(h, size=3, mode="nearest")
+
+
+def _threat_density(scenario, xy: np.ndarray) -> np.ndarray:
+    threats = np.array(
+        [[t.x, t.y, t.radius, t.weight] for t in (*scenario.radars, *scenario.artillery)]
+    ).reshape(-1, 4)
+    s, g = scenario.start, scenario.goal
+    leg = max(math.hypot(g.x - s.x, g.y - s.y), 1e-12) / (scenario.path.samples - 1)
+    d = np.hypot(xy[..., None, 0] - threats[:, 0], xy[..., None, 1] - threats[:, 1])
+    if getattr(scenario.path, "threat_distance", "segment") == "segment":
+        d = np.maximum(d - leg / 2, 0.0)  # nearest point of a leg of nominal length through here
+    cost = threats[:, 3] * np.sqrt(np.maximum(threats[:, 2] ** 2 - d**2, 0.0))
+    return cost.sum(-1) / leg
+
+
+# -- the graph -------------------------------------------------------------------------------------
+@dataclass
+class Graph:
+    src: np.ndarray
+    dst: np.ndarray
+    weight: np.ndarray
+    n: int
+
+    def matrix(self, weight: np.ndarray) -> csr_matrix:
+        return csr_matrix((weight, (self.src, self.dst)), shape=(self.n, self.n))
+
+
+def build_graph(grid: Grid, axis: np.ndarray) -> Graph:
+    """Forward edges (``offset . axis >= 0``) between open cells, weighted by length and threat."""
+    ny, nx = grid.shape
+    open_ = ~grid.wall
+    jj, ii = np.mgrid[0:ny, 0:nx]
+    src, dst, weight = [], [], []
+    for di, dj in OFFSETS[OFFSETS @ axis >= -1e-9]:
+        sj, si = jj.ravel(), ii.ravel()
+        tj, ti = sj + dj, si + di
+        ok = (tj >= 0) & (tj < ny) & (ti >= 0) & (ti < nx)
+        sj, si, tj, ti = sj[ok], si[ok], tj[ok], ti[ok]
+        probes = [(sj, si), (tj, ti)] + [
+            (np.rint(sj + t * dj).astype(int), np.rint(si + t * di).astype(int)) for t in PROBES
+        ]
+        ok = np.logical_and.reduce([open_[p] for p in probes])
+        density = np.mean([grid.density[p] for p in probes], axis=0)
+        length = math.hypot(di, dj) * grid.cell
+        src.append((sj * nx + si)[ok])
+        dst.append((tj * nx + ti)[ok])
+        weight.append((length * (1 + density))[ok])
+    return Graph(np.concatenate(src), np.concatenate(dst), np.concatenate(weight), ny * nx)
+
+
+def _shortest(graph: Graph, weight: np.ndarray, s: int, g: int) -> tuple[list[int], float]:
+    dist, pred = dijkstra(graph.matrix(weight), indices=s, return_predecessors=True)
+    if not np.isfinite(dist[g]):
+        return [], math.inf
+    nodes = [g]
+    while nodes[-1] != s:  # along the one path found, not over the grid
+        nodes.append(pred[nodes[-1]])
+    return nodes[::-1], float(dist[g])
+
+
+# -- the stage -------------------------------------------------------------------------------------
+def find_corridors(scenario, options: RouteOptions = RouteOptions()) -> RouteStage:
+    """Up to ``options.corridors`` diverse corridors from start to goal, cheapest first."""
+    grid = build_grid(scenario, options)
+    start = np.array([scenario.start.x, scenario.start.y])
+    goal = np.array([scenario.goal.x, scenario.goal.y])
+    axis = _unit(goal - start)
+    graph = build_graph(grid, axis)
+    ny, nx = grid.shape
+    s = np.ravel_multi_index(grid.index(*start), grid.shape)
+    g = np.ravel_multi_index(grid.index(*goal), grid.shape)
+    side = max(ny, nx) * grid.cell
+    weight = graph.weight.copy()
+    stage = RouteStage()
+    for _ in range(2 * options.corridors):
+        nodes, _cost = _shortest(graph, weight, s, g)
+        if not nodes:
+            break
+        j, i = np.unravel_index(np.array(nodes), grid.shape)
+        line = grid.centres(j, i)
+        line[0], line[-1] = start, goal
+        if not any(_mean_distance(line, c) < options.duplicate * side for c in stage.corridors):
+            stage.corridors.append(line)
+            stage.graph_costs.append(_path_cost(graph, nodes))
+            if len(stage.corridors) == options.corridors:
+                break
+        on = np.zeros(grid.shape, bool)
+        on[j, i] = True
+        band = ndimage.distance_transform_edt(~on) * grid.cell <= options.band * side
+        weight = np.where(band.ravel()[graph.src], 2 * weight, weight)
+    if not stage.corridors:
+        stage.blocked = blocked_report(scenario, grid, graph, s, axis)
+    return stage
+
+
+def _path_cost(graph: Graph, nodes: list[int]) -> float:
+    """The unpenalised graph cost of a node path."""
+    m = graph.matrix(graph.weight)
+    return float(np.asarray(m[nodes[:-1], nodes[1:]]).sum())
+
+
+def blocked_report(scenario, grid: Grid, graph: Graph, s: int, axis: np.ndarray) -> dict:
+    """Which walls close the way (``no_fly``, ``terrain`` or both together) and where: the
+    reachable point that gets furthest towards the goal."""
+    reach = np.isfinite(dijkstra(graph.matrix(graph.weight), indices=s, limit=np.inf))
+    j, i = np.unravel_index(np.flatnonzero(reach), grid.shape)
+    xy = grid.centres(j, i)
+    k = int(np.argmax(xy @ axis))
+    closes = []
+    for name, walls in (("no_fly", grid.no_fly), ("terrain", grid.terrain)):
+        alone = Grid(grid.x0, grid.y0, grid.cell, grid.shape, walls, ~walls & walls, grid.density)
+        other = build_graph(alone, axis)
+        g = np.ravel_multi_index(grid.index(scenario.goal.x, scenario.goal.y), grid.shape)
+        if not np.isfinite(dijkstra(other.matrix(other.weight), indices=s)[g]):
+            closes.append(name)
+    constraint = closes[0] if len(closes) == 1 else "no_fly+terrain"
+    x, y = xy[k]
+    return {"constraint": constraint, "x": float(x), "y": float(y)}
+
+
+def _unit(v: np.ndarray) -> np.ndarray:
+    n = np.hypot(*v)
+    return v / n if n > 0 else np.array([1.0, 0.0])
+
+
+def _mean_distance(a: np.ndarray, b: np.ndarray) -> float:
+    """Mean distance from the points of polyline ``a`` to the vertices of ``b``."""
+    return float(np.sqrt(((a[:, None] - b[None]) ** 2).sum(-1)).min(1).mean())
+
+
+# -- corridor -> control points -------------------------------------------------------------------
+def fit_control_points(problem, line: np.ndarray, options: RouteOptions = RouteOptions()):
+    """The decision vector (D,) of ``problem`` whose spline follows the polyline ``line``."""
+    n_ctrl = problem.n_free + 2
+    degree = problem.basis.degree
+    seg = np.hypot(*np.diff(line, axis=0).T)
+    u = np.concatenate([[0.0], np.cumsum(seg)]) / max(seg.sum(), 1e-300)
+    # Densify, so that the fit weighs the corridor by length rather than by vertex count.
+    uu = np.linspace(0.0, 1.0, max(4 * n_ctrl, 2 * len(line)))
+    pts = np.stack([np.interp(uu, u, line[:, 0]), np.interp(uu, u, line[:, 1])], -1)
+    B = BSpline.design_matrix(uu, clamped_knots(n_ctrl, degree), degree).toarray()
+    ends = B[:, [0]] * problem.start[:2] + B[:, [-1]] * problem.goal[:2]
+    free_xy = np.linalg.lstsq(B[:, 1:-1], pts - ends, rcond=None)[0]
+    lo, hi = problem.lower.reshape(-1, 3)[0], problem.upper.reshape(-1, 3)[0]
+    free_xy = np.clip(free_xy, lo[:2], hi[:2])
+    z = _altitudes(problem, free_xy, options)
+    return np.column_stack([free_xy, z]).ravel()
+
+
+def _altitudes(problem, free_xy: np.ndarray, options: RouteOptions) -> np.ndarray:
+    sc = problem.scenario
+    zlo, zhi = sc.bounds.z
+    n_ctrl = problem.n_free + 2
+    degree = problem.basis.degree
+    ctrl = np.vstack([problem.start[:2], free_xy, problem.goal[:2]])
+    knots = clamped_knots(n_ctrl, degree)
+    u = np.linspace(0.0, 1.0, 8 * problem.basis.samples)
+    B = BSpline.design_matrix(u, knots, degree).toarray()
+    xy = B @ ctrl
+    t = problem.terrain
+    # the terrain under the curve and one terrain cell either side of it
+    h = np.max(
+        [
+            t.height(xy[:, 0] + dx, xy[:, 1] + dy)
+            for dx in (-t.cell, 0, t.cell)
+            for dy in (-t.cell, 0, t.cell)
+        ],
+        axis=0,
+    )
+    support = B[:, 1:-1] > 0  # (samples, n_free): where each free basis function acts
+    floor = np.where(support, h[:, None], -np.inf).max(0)
+    z = floor + sc.uav.min_clearance + options.margin * (zhi - zlo)
+    # climb limit on the control polygon, start and goal fixed
+    zs = np.concatenate([[problem.start[2]], z, [problem.goal[2]]])
+    arc = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(ctrl, axis=0).T))])
+    rate = options.slope * math.tan(math.radians(sc.uav.max_climb_deg))
+    up = np.maximum.accumulate(zs + rate * arc) - rate * arc  # no descent steeper than allowed
+    down = (np.maximum.accumulate((zs - rate * arc)[::-1]) + rate * arc[::-1])[::-1]  # no climb
+    return np.clip(np.maximum(up, down)[1:-1], zlo, zhi)
+
+
+def route_seeds(problem, options: RouteOptions = RouteOptions()) -> RouteStage:
+    """The corridors of ``problem``'s scenario and one fitted seed vector for each, canonical."""
+    stage = find_corridors(problem.scenario, options)
+    if stage.corridors:
+        X = np.array([fit_control_points(problem, c, options) for c in stage.corridors])
+        stage.seeds = problem.canonical(X)
+    return stage
+
+
+# -- seeding a run ---------------------------------------------------------------------------------
+@dataclass
+class Seeding:
+    """The outcome of the stage for one run: the individual to seed (or None), what the stage
+    found, the FEs it spent (counted in the run's budget) and its wall time."""
+
+    x0: np.ndarray | None
+    stage: RouteStage
+    chosen: int
+    evaluations: int
+    runtime_s: float
+
+    def document(self) -> dict:
+        """The plan document's ``route_stage`` entry."""
+        doc = {
+            "corridors": [np.round(c, 6).tolist() for c in self.stage.corridors],
+            "chosen": self.chosen,
+            "evaluations": self.evaluations,
+            "runtime_s": round(self.runtime_s, 4),
+        }
+        if self.stage.blocked is not None:
+            doc["blocked"] = self.stage.blocked
+        return doc
+
+
+def seed_run(
+    problem,
+    algorithm: str,
+    seed: int,
+    max_fe: int,
+    race_fe: int = 0,
+    options: RouteOptions = RouteOptions(),
+) -> Seeding:
+    """Find the corridors and choose one to seed a run of ``algorithm``.
+
+    One corridor per population: the per-variable donors and crossover of BSO mix coordinates
+    across individuals, and children of two routes never beat the seeds.  With ``race_fe`` 0
+    the corridor whose fitted seed is best under the feasibility rules wins (one FE each);
+    otherwise each seed starts a short run of ``race_fe`` FEs of ``algorithm`` (same seed) and
+    the best of those runs' results is the seed.  No more than half of ``max_fe`` is raced.
+    """
+    from planner.optimizers import minimize
+    from planner.optimizers.epsilon import eps_best
+
+    t0 = time.perf_counter()
+    stage = route_seeds(problem, options)
+    if stage.seeds is None:
+        return Seeding(None, stage, -1, 0, time.perf_counter() - t0)
+    seeds = stage.seeds[: max(1, max_fe // 2)]
+    if race_fe and len(seeds) * race_fe <= max_fe // 2:
+        runs = [minimize(problem, algorithm, seed=seed, max_fe=race_fe, x0=x[None]) for x in seeds]
+        f = np.array([r.cost for r in runs])
+        v = np.array([r.violation for r in runs])
+        best = eps_best(f, v, 0.0)
+        x0, used = runs[best].x, sum(r.evaluations for r in runs)
+    else:
+        f, v = problem.evaluate(seeds)
+        best = eps_best(f, v, 0.0)
+        x0, used = seeds[best], len(seeds)
+    return Seeding(x0[None], stage, int(best), used, time.perf_counter() - t0)
