@@ -40,9 +40,9 @@ import numpy as np
 from scipy.stats import ranksums
 
 from planner.errors import UserError
-from planner.optimizers import ALGORITHMS, minimize
+from planner.optimizers import ALGORITHMS
 from planner.optimizers.epsilon import eps_best
-from planner.planning import thin_history
+from planner.planning import seeded_minimize, thin_history
 from planner.problem import PathProblem
 from planner.scenario import Scenario, parse_scenario
 
@@ -53,13 +53,16 @@ RUN_FORMAT = 1
 
 
 # -- one run (executes in a worker) ------------------------------------------------------------
-def run_one(scenario_doc: dict, algorithm: str, seed: int, max_fe: int) -> dict:
-    """One seeded run, as the JSON-ready record stored in ``OUT/runs``."""
+def run_one(
+    scenario_doc: dict, algorithm: str, seed: int, max_fe: int, init: str = "random"
+) -> dict:
+    """One seeded run, as the JSON-ready record stored in ``OUT/runs``.  ``init="routes"`` seeds
+    it from the route stage (its FEs within ``max_fe``, its time in ``runtime_s``)."""
     problem = PathProblem(parse_scenario(scenario_doc))
     problem.evaluate(problem.sample(1, np.random.default_rng(0)))  # JIT warm-up, outside the timing
-    r = minimize(problem, algorithm, seed=seed, max_fe=max_fe)
+    r, _ = seeded_minimize(problem, algorithm, seed, max_fe, init=init)
     return {
-        "params": run_params(scenario_doc, algorithm, seed, max_fe),
+        "params": run_params(scenario_doc, algorithm, seed, max_fe, init),
         "cost": r.cost,
         "violation": r.violation,
         "feasible_rate": r.feasible_rate,
@@ -72,7 +75,9 @@ def run_one(scenario_doc: dict, algorithm: str, seed: int, max_fe: int) -> dict:
     }
 
 
-def run_params(scenario_doc: dict, algorithm: str, seed: int, max_fe: int) -> dict:
+def run_params(
+    scenario_doc: dict, algorithm: str, seed: int, max_fe: int, init: str = "random"
+) -> dict:
     """What a stored run must match to be reused: the scenario, the run's settings, and the
     source of the code that computes it (so a changed default or a fixed bug reruns)."""
     canonical = json.dumps(scenario_doc, sort_keys=True, separators=(",", ":"))
@@ -83,6 +88,7 @@ def run_params(scenario_doc: dict, algorithm: str, seed: int, max_fe: int) -> di
         "algorithm": algorithm,
         "seed": seed,
         "max_fe": max_fe,
+        "init": init,
     }
 
 
@@ -90,7 +96,15 @@ def run_params(scenario_doc: dict, algorithm: str, seed: int, max_fe: int) -> di
 def code_digest() -> str:
     root = Path(__file__).parent
     sources = sorted((root / "optimizers").glob("*.py")) + [
-        root / name for name in ("problem.py", "path.py", "terrain.py", "scenario.py")
+        root / name
+        for name in (
+            "problem.py",
+            "path.py",
+            "terrain.py",
+            "scenario.py",
+            "routes.py",
+            "planning.py",
+        )
     ]
     digest = hashlib.sha256()
     for path in sources:
@@ -107,8 +121,12 @@ def run_experiment(
     out_dir: str | Path,
     executor: Executor,
     progress: bool = True,
+    init: str = "random",
 ) -> dict:
-    """Run (or resume) the experiment on ``executor`` and write every output to ``out_dir``."""
+    """Run (or resume) the experiment on ``executor`` and write every output to ``out_dir``.
+
+    ``init="random"`` is the paper's Table 5; ``init="routes"`` seeds every algorithm's runs
+    from the route stage, whose choice depends on the scenario only, so all get the same seed."""
     out = Path(out_dir)
     run_dir = out / "runs"
     try:
@@ -120,12 +138,14 @@ def run_experiment(
     wanted = [(a, seed) for seed in range(1, runs + 1) for a in algorithms]
     records = {}
     for a, seed in wanted:
-        record = _load_run(run_dir / _run_name(a, seed), run_params(doc, a, seed, max_fe))
+        record = _load_run(run_dir / _run_name(a, seed), run_params(doc, a, seed, max_fe, init))
         if record is not None:
             records[a, seed] = record
     pending = [spec for spec in wanted if spec not in records]
     with _bar(len(wanted), len(records), progress) as bar:
-        futures = {executor.submit(run_one, doc, a, seed, max_fe): (a, seed) for a, seed in pending}
+        futures = {
+            executor.submit(run_one, doc, a, seed, max_fe, init): (a, seed) for a, seed in pending
+        }
         try:
             for future in as_completed(futures):
                 a, seed = futures[future]
@@ -137,6 +157,7 @@ def run_experiment(
                 future.cancel()
             raise
     results = aggregate(scenario.name, algorithms, runs, max_fe, records)
+    results["init"] = init
     write_outputs(out, scenario, results, records)
     return results
 

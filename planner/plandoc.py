@@ -4,7 +4,7 @@ answers, and what the validator and the MAVLink exporter read."""
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
@@ -34,6 +34,27 @@ class Constraints(BaseModel):
     no_fly: float
 
 
+class Blocked(BaseModel):
+    """Why the route stage found no way: the walls that close it and the furthest point
+    reachable towards the goal."""
+
+    constraint: Literal["no_fly", "terrain", "no_fly+terrain"]
+    x: float
+    y: float
+    message: str
+
+
+class RouteStage(BaseModel):
+    """What the route stage found (:mod:`planner.routes`): its corridors (x, y polylines), the
+    one chosen to seed the run, its FEs (within the plan's ``evaluations``) and time."""
+
+    corridors: list[list[tuple[Finite, Finite]]]
+    chosen: int
+    evaluations: int
+    runtime_s: float
+    blocked: Blocked | None = None
+
+
 class PlanDocument(BaseModel):
     model_config = ConfigDict(extra="ignore", allow_inf_nan=False)
 
@@ -51,6 +72,8 @@ class PlanDocument(BaseModel):
     control_points: list[Vec3] = Field(min_length=2)
     path: list[Vec3] = Field(min_length=2)
     history: list[tuple[float, float, float]]
+    init: Literal["routes", "random"] = "random"
+    route_stage: RouteStage | None = None
 
     @model_validator(mode="after")
     def _path_matches(self) -> PlanDocument:

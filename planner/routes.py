@@ -216,8 +216,7 @@ def find_corridors(scenario, options: RouteOptions = RouteOptions()) -> RouteSta
         if not nodes:
             break
         j, i = np.unravel_index(np.array(nodes), grid.shape)
-        line = grid.centres(j, i)
-        line[0], line[-1] = start, goal
+        line = _with_ends(grid.centres(j, i), start, goal, axis)
         if not any(_mean_distance(line, c) < options.duplicate * side for c in stage.corridors):
             stage.corridors.append(line)
             stage.graph_costs.append(_path_cost(graph, nodes))
@@ -253,8 +252,26 @@ def blocked_report(scenario, grid: Grid, graph: Graph, s: int, axis: np.ndarray)
         if not np.isfinite(dijkstra(other.matrix(other.weight), indices=s)[g]):
             closes.append(name)
     constraint = closes[0] if len(closes) == 1 else "no_fly+terrain"
-    x, y = xy[k]
-    return {"constraint": constraint, "x": float(x), "y": float(y)}
+    walls = {
+        "no_fly": "no-fly zones",
+        "terrain": "terrain above the ceiling",
+        "no_fly+terrain": "no-fly zones and terrain above the ceiling together",
+    }[constraint]
+    x, y = (float(c) for c in xy[k])
+    message = (
+        f"no feasible path: {walls} close every way forward to the goal; the furthest "
+        f"reachable point towards it is near ({x:.6g}, {y:.6g}) {scenario.unit}"
+    )
+    return {"constraint": constraint, "x": x, "y": y, "message": message}
+
+
+def _with_ends(cells: np.ndarray, start, goal, axis) -> np.ndarray:
+    """The cell centres of a path with its ends at the exact start and goal, without the inner
+    vertices that the cells' rounding puts behind the start or beyond the goal."""
+    inner = cells[1:-1]
+    along = inner @ axis
+    inner = inner[(along > start @ axis) & (along < goal @ axis)]
+    return np.vstack([start, inner, goal])
 
 
 def _unit(v: np.ndarray) -> np.ndarray:

@@ -26,6 +26,11 @@ class PlanRequest(BaseModel):
     algorithm: Algorithm = "gbso-cr"
     seed: int = Field(1, ge=0, lt=2**63)
     max_fe: int = Field(20000, ge=1, description="function evaluations; the service caps it")
+    init: Literal["routes", "random"] = Field(
+        "routes",
+        description="initial population: seeded from the route stage's corridor (its FEs "
+        "count in max_fe), or the paper's random one",
+    )
 
 
 class ExperimentRequest(BaseModel):

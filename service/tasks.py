@@ -37,9 +37,13 @@ def _with_terrain(scenario: Scenario) -> Scenario:
     return scenario
 
 
-def plan_task(scenario: Scenario, *, algorithm: str, seed: int, max_fe: int, progress=None):
+def plan_task(
+    scenario: Scenario, *, algorithm: str, seed: int, max_fe: int, init="routes", progress=None
+):
     scenario = _with_terrain(scenario)
-    doc = make_plan(scenario, algorithm=algorithm, seed=seed, max_fe=max_fe, progress=progress)
+    doc = make_plan(
+        scenario, algorithm=algorithm, seed=seed, max_fe=max_fe, progress=progress, init=init
+    )
     try:  # the validated Scenario itself, so the check does not rasterise the terrain again
         plan = PlanResponse.model_validate({**doc, "scenario": scenario})
     except ValidationError as err:

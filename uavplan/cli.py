@@ -111,6 +111,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--algorithm", default="gbso-cr", choices=ALGORITHM_NAMES, help="optimizer")
     p.add_argument("--seed", type=_seed, default=1, help="random seed (same seed, same plan)")
     _add_budget(p)
+    p.add_argument(
+        "--init",
+        default="routes",
+        choices=("routes", "random"),
+        help="initial population: seeded from the route stage's best corridor, or the paper's "
+        "random one",
+    )
     p.add_argument("--aircraft", help="take the turn and climb limits from this aircraft")
     p.add_argument("--out", help="write the plan document here (default: stdout)")
     p.add_argument("--plot", type=_png, help="write a PNG of the 2D map and 3D view here")
@@ -129,6 +136,13 @@ def build_parser() -> argparse.ArgumentParser:
         f"{' '.join(ALGORITHM_NAMES)}); the reference is gbso-cr, or the first named",
     )
     _add_budget(p)
+    p.add_argument(
+        "--init",
+        default="random",
+        choices=("random", "routes"),
+        help="initial population of every algorithm: the paper's random one, or seeded with "
+        "the route stage's corridor (the same seed for all algorithms)",
+    )
     p.add_argument("--workers", type=_positive_int, default=1, help="local worker processes")
     p.add_argument("--dask", metavar="ADDRESS", help="run on an existing Dask cluster instead")
     p.add_argument("--out", default="experiment", help="output folder")

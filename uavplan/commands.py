@@ -18,7 +18,7 @@ def plan_command(args) -> int:
     if args.aircraft:
         scenario = with_aircraft_limits(scenario, args.aircraft)
     with progress_bar(args.max_fe, f"{args.algorithm} seed {args.seed}") as progress:
-        doc = make_plan(scenario, args.algorithm, args.seed, args.max_fe, progress)
+        doc = make_plan(scenario, args.algorithm, args.seed, args.max_fe, progress, args.init)
     write_json(doc, args.out)
     if args.plot:
         from planner.plots import plot_plan
@@ -30,6 +30,9 @@ def plan_command(args) -> int:
         f"{doc['runtime_s']:.2f} s" + (f" -> {args.out}" if args.out else ""),
         file=sys.stderr,
     )
+    blocked = (doc.get("route_stage") or {}).get("blocked")
+    if blocked:
+        print(f"{scenario.name}: {blocked['message']}", file=sys.stderr)
     return 0 if doc["feasible"] else 1
 
 
@@ -38,9 +41,11 @@ def experiment_command(args) -> int:
     algorithms = parse_algorithms(",".join(name for names in chosen for name in names))
     scenario = load_scenario(args.scenario)
     if not args.overwrite:
-        _refuse_other_experiment(Path(args.out), scenario.name, args.max_fe)
+        _refuse_other_experiment(Path(args.out), scenario.name, args.max_fe, args.init)
     with executor_for(args.workers, args.dask) as executor:
-        results = run_experiment(scenario, algorithms, args.runs, args.max_fe, args.out, executor)
+        results = run_experiment(
+            scenario, algorithms, args.runs, args.max_fe, args.out, executor, init=args.init
+        )
     print(table5_markdown(results), end="")
     print(
         f"wrote {Path(args.out) / 'results.json'} and the tables and figures beside it",
@@ -49,16 +54,17 @@ def experiment_command(args) -> int:
     return 0
 
 
-def _refuse_other_experiment(out: Path, scenario: str, max_fe: int) -> None:
+def _refuse_other_experiment(out: Path, scenario: str, max_fe: int, init: str) -> None:
     """Resuming is for the same experiment; another scenario or budget must not replace it."""
     try:
         previous = json.loads((out / "results.json").read_text())
-        before = (previous["scenario"], previous["max_fe"])
+        before = (previous["scenario"], previous["max_fe"], previous.get("init", "random"))
     except (OSError, ValueError, KeyError, TypeError):
         return
-    if before != (scenario, max_fe):
+    if before != (scenario, max_fe, init):
         raise UserError(
-            f"--out: {str(out)!r} holds the experiment on {before[0]} at {before[1]} FEs; "
+            f"--out: {str(out)!r} holds the experiment on {before[0]} at {before[1]} FEs with "
+            f"--init {before[2]}; "
             "choose another --out, or --overwrite to replace it"
         )
 

@@ -36,4 +36,4 @@ async def plan(request: Request):
 
 
 def plan_options(req) -> dict:
-    return {"algorithm": req.algorithm, "seed": req.seed, "max_fe": req.max_fe}
+    return {"algorithm": req.algorithm, "seed": req.seed, "max_fe": req.max_fe, "init": req.init}

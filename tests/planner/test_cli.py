@@ -40,6 +40,7 @@ def test_same_seed_gives_the_same_plan(tmp_path):
         assert uavplan("plan", "--max-fe", "1000", "--out", str(tmp_path / name)).returncode == 0
         doc = json.loads((tmp_path / name).read_text())
         doc.pop("runtime_s")
+        doc["route_stage"].pop("runtime_s")
         docs.append(doc)
     assert docs[0] == docs[1]
 

@@ -1,9 +1,11 @@
 """The four rivals of GBSO-CR: GBSO, GA, DE, SHADE."""
 
+import inspect
+
 import numpy as np
 import pytest
 
-from planner.optimizers import minimize
+from planner.optimizers import get_optimizer, minimize
 from planner.optimizers.de import binomial_crossover, distinct_others
 from planner.optimizers.shade import improvement, update_memory
 
@@ -125,3 +127,20 @@ def test_gbso_reinitialises_a_collapsed_population():
     r = minimize(problem, "gbso", seed=2, max_fe=5000, reinit_spread=0.05)
     assert r.extra["reinitialisations"] > 0
     assert r.evaluations == problem.rows == 5000
+
+
+@pytest.mark.parametrize("algorithm", ("gbso-cr", *RIVALS))
+def test_x0_takes_the_first_places_of_the_initial_population(algorithm):
+    problem = ShiftedSphere()
+    optimum = np.full(problem.dim, 0.5)
+    pop = inspect.signature(get_optimizer(algorithm)).parameters["pop_size"].default
+    seeded = minimize(problem, algorithm, seed=3, max_fe=pop, x0=optimum[None])
+    assert seeded.evaluations == pop and seeded.cost == pytest.approx(problem.dim / 4)
+    assert np.array_equal(seeded.x, optimum) and seeded.violation == 0
+    # the random rest is the unseeded draw: same seed, same population but the first row
+    plain = minimize(ShiftedSphere(), algorithm, seed=3, max_fe=pop)
+    assert np.array_equal(seeded.population[1:], plain.population[1:])
+    assert plain.cost > seeded.cost
+    far = np.full((1, problem.dim), 99.0)  # clipped to the bounds
+    r = minimize(ShiftedSphere(), algorithm, seed=3, max_fe=pop, x0=far)
+    assert np.all(r.population[0] == problem.upper)

@@ -1,0 +1,188 @@
+"""Quality on the scenario suite (benchmarks/suite): gap of each run to the best cost known.
+
+    python benchmarks/suite_quality.py                     # seeded GBSO-CR, 20 000 FEs, seeds 1-5
+    python benchmarks/suite_quality.py --init random       # the paper's random initialisation
+    python benchmarks/suite_quality.py --best-known        # refresh the table: every algorithm,
+                                                           # 10x the budget, seeds 1-3
+
+Prints, per scenario, the mean, median and worst gap ``(cost - best) / best`` over the seeds and
+how many runs are feasible, then the suite's figures: the median scenario's mean gap, the worst
+scenario mean, the worst run, runs more than 2 % / 5 % off, feasible runs.  An infeasible run
+counts as an infinite gap.
+
+``benchmarks/suite/best_known.json`` holds, per scenario, the best feasible cost any run has
+reached, with who reached it and the decision vector; any run of this script that beats it
+writes the new best there (so the table is refreshed whenever any run beats it).  On loading,
+every stored vector is evaluated again: an entry whose cost no longer matches (the problem
+changed) is reported and dropped.
+
+Runs go to ``--workers`` spawned processes (one BLAS thread each); each run's time includes
+the route stage.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from multiprocessing import get_context
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).parent
+SUITE = HERE / "suite"
+BEST = SUITE / "best_known.json"
+ALGORITHMS = ("gbso-cr", "gbso", "ga", "de", "shade")
+
+
+def scenario_names() -> list[str]:
+    sys.path.insert(0, str(SUITE))
+    from generate import suite
+
+    return [f"{k}-{s}" for k, s in suite()]
+
+
+def run(name: str, algorithm: str, init: str, seed: int, max_fe: int, race_fe: int) -> dict:
+    """One run in a worker: the best cost, violation, FEs and time (route stage included)."""
+    from planner import planning
+    from planner.problem import PathProblem
+    from planner.scenario import Scenario
+
+    scenario = Scenario.model_validate_json((SUITE / "scenarios" / f"{name}.json").read_text())
+    problem = PathProblem(scenario)
+    problem.evaluate(problem.sample(1, np.random.default_rng(0)))  # JIT warm-up
+    planning.RACE_FE = race_fe
+    t0 = time.perf_counter()
+    r, _ = planning.seeded_minimize(problem, algorithm, seed, max_fe, init=init)
+    return {
+        "name": name,
+        "algorithm": algorithm,
+        "init": init,
+        "seed": seed,
+        "max_fe": max_fe,
+        "cost": r.cost,
+        "violation": r.violation,
+        "evaluations": r.evaluations,
+        "wall_s": time.perf_counter() - t0,
+        "x": r.x.tolist(),
+    }
+
+
+def load_best(names: list[str]) -> dict:
+    """The stored table, each entry checked by evaluating its vector again."""
+    from planner.problem import PathProblem
+    from planner.scenario import Scenario
+
+    table = json.loads(BEST.read_text()) if BEST.exists() else {}
+    for name in list(table):
+        if name not in names:
+            continue
+        scenario = Scenario.model_validate_json((SUITE / "scenarios" / f"{name}.json").read_text())
+        f, v = PathProblem(scenario).evaluate(np.array(table[name]["x"])[None])
+        if v[0] != 0 or abs(f[0] - table[name]["cost"]) > 1e-6 * abs(table[name]["cost"]):
+            print(f"stale best-known entry dropped: {name} ({table[name]['cost']} -> {f[0]})")
+            del table[name]
+    return table
+
+
+def record_best(table: dict, rec: dict) -> bool:
+    name = rec["name"]
+    if rec["violation"] != 0 or (name in table and table[name]["cost"] <= rec["cost"]):
+        return False
+    table[name] = {k: rec[k] for k in ("cost", "algorithm", "init", "seed", "max_fe", "x")}
+    return True
+
+
+def save_best(table: dict) -> None:
+    ordered = {k: table[k] for k in sorted(table)}
+    BEST.write_text(json.dumps(ordered, indent=1) + "\n")
+
+
+def report(records: list[dict], table: dict, names: list[str]) -> None:
+    print(f"{'scenario':14s} {'best':>10s} {'mean%':>7s} {'median%':>7s} {'worst%':>7s} feasible")
+    means, gaps, feasible, walls = [], [], 0, []
+    for name in names:
+        rows = [r for r in records if r["name"] == name]
+        best = table[name]["cost"]
+        g = np.array(
+            [(r["cost"] - best) / best * 100 if r["violation"] == 0 else np.inf for r in rows]
+        )
+        ok = sum(r["violation"] == 0 for r in rows)
+        feasible += ok
+        means.append(g.mean())
+        gaps += g.tolist()
+        walls += [r["wall_s"] for r in rows]
+        print(
+            f"{name:14s} {best:10.2f} {g.mean():7.2f} {np.median(g):7.2f} {g.max():7.2f} "
+            f"{ok}/{len(rows)}"
+        )
+    gaps = np.array(gaps)
+    print(
+        f"\nmedian scenario {np.median(means):.2f} %, worst scenario mean {max(means):.2f} %, "
+        f"worst run {gaps.max():.2f} %, runs > 2 %: {(gaps > 2).sum()}/{len(gaps)}, "
+        f"> 5 %: {(gaps > 5).sum()}/{len(gaps)}, feasible {feasible}/{len(gaps)}, "
+        f"scenarios with mean > 2 %: {sum(m > 2 for m in means)}/{len(means)}; "
+        f"time per run (route stage included) median {np.median(walls):.2f} s"
+    )
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--algorithm", default="gbso-cr", choices=ALGORITHMS)
+    ap.add_argument("--init", default="routes", choices=("routes", "random"))
+    ap.add_argument("--max-fe", type=int, default=20000)
+    ap.add_argument("--seeds", type=int, default=5)
+    ap.add_argument("--race-fe", type=int, default=None, help="default: planning.RACE_FE")
+    ap.add_argument("--only", help="comma-separated scenario names")
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument(
+        "--best-known",
+        action="store_true",
+        help="every algorithm (random init) and seeded GBSO-CR at 10x the budget",
+    )
+    ap.add_argument("--json", help="also write every run's record here")
+    args = ap.parse_args(argv)
+    os.environ["OPENBLAS_NUM_THREADS"] = "1"
+    from planner import planning
+
+    race = planning.RACE_FE if args.race_fe is None else args.race_fe
+    names = scenario_names()
+    if args.only:
+        names = [n for n in names if n in args.only.split(",")]
+    if args.best_known:
+        fe, seeds = 10 * args.max_fe, range(1, 4)
+        specs = [(a, "random") for a in ALGORITHMS] + [("gbso-cr", "routes")]
+    else:
+        fe, seeds = args.max_fe, range(1, args.seeds + 1)
+        specs = [(args.algorithm, args.init)]
+    jobs = [(n, a, i, s, fe, race) for n in names for a, i in specs for s in seeds]
+    table = load_best(names)
+    records = []
+    pool = ProcessPoolExecutor(args.workers, mp_context=get_context("spawn"))
+    with pool:
+        futures = [pool.submit(run, *job) for job in jobs]
+        for k, fut in enumerate(as_completed(futures), 1):
+            rec = fut.result()
+            records.append(rec)
+            if record_best(table, rec):
+                save_best(table)
+            print(f"\r{k}/{len(jobs)} runs", end="", file=sys.stderr, flush=True)
+    print(file=sys.stderr)
+    if args.json:
+        Path(args.json).write_text(json.dumps(records))
+    if not args.best_known:
+        report(records, table, [n for n in names if n in table])
+    else:
+        for a, i in specs:
+            rows = [r for r in records if r["algorithm"] == a and r["init"] == i]
+            report(rows, table, [n for n in names if n in table])
+            print(f"  ^ {a} init={i} at {fe} FEs\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

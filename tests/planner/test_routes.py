@@ -1,0 +1,146 @@
+"""The route stage: corridors on the coarse graph, their fit, and seeded planning."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from planner.planning import make_plan
+from planner.problem import PathProblem
+from planner.routes import find_corridors, route_seeds
+from planner.scenario import Scenario
+
+WALL_X = 50.0
+
+
+def walled(gaps=(), radars=(), plug=()):
+    """100 x 60 km, flat, start (10, 30), goal (90, 30); a wall of no-fly zones across x = 50,
+    zones of radius 4 every 5 km, two left out around each y in ``gaps`` (which must lie half
+    way between two zones, 1.5 + 5k): a gap 7 km wide between zone edges; ``plug``: extra zones."""
+    ys = np.arange(-6.0, 67.0, 5.0)
+    keep = np.all([np.abs(ys - g) > 3 for g in gaps], axis=0) if gaps else np.ones(len(ys), bool)
+    zones = [{"x": WALL_X, "y": float(y), "radius": 4.0} for y in ys[keep]]
+    zones += [{"x": WALL_X, "y": y, "radius": 4.0} for y in plug]
+    return Scenario.model_validate(
+        {
+            "name": "wall",
+            "unit": "km",
+            "bounds": {"x": [0, 100], "y": [0, 60], "z": [0, 2]},
+            "start": {"x": 10, "y": 30, "z": 0.5},
+            "goal": {"x": 90, "y": 30, "z": 0.5},
+            "terrain": {"type": "peaks", "cell": 1.0, "peaks": []},
+            "radars": [{"x": x, "y": y, "radius": r} for x, y, r in radars],
+            "no_fly_zones": zones,
+            "uav": {"max_curvature": 0.5, "max_climb_deg": 30, "min_clearance": 0.05},
+            "path": {"control_points": 8, "samples": 100},
+        }
+    )
+
+
+def crossing_y(line):
+    """y where the polyline crosses x = WALL_X."""
+    k = int(np.argmax(line[:, 0] >= WALL_X))
+    (x0, y0), (x1, y1) = line[k - 1, :2], line[k, :2]
+    return y0 + (WALL_X - x0) / (x1 - x0) * (y1 - y0) if x1 != x0 else y1
+
+
+def test_finds_the_gap_in_a_wall_and_its_seed_is_feasible():
+    scenario = walled(gaps=[11.5])
+    stage = route_seeds(PathProblem(scenario))
+    assert stage.blocked is None and stage.corridors
+    for line in stage.corridors:
+        assert abs(crossing_y(line) - 11.5) < 3.5
+        assert np.all(np.diff(line[:, 0]) >= -1e-9)  # never backwards along the axis
+    problem = PathProblem(scenario)
+    f, v = problem.evaluate(stage.seeds)
+    assert v[0] == 0.0, problem.terms(stage.seeds[:1])
+    # the straight line is 80 km; through the gap 18 km off it, a little longer
+    assert 80 < f[0] < 1.1 * 2 * np.hypot(40, 18)
+
+
+def test_refuses_a_closed_wall_naming_the_constraint_and_where():
+    stage = find_corridors(walled())
+    assert stage.corridors == [] and stage.seeds is None
+    blocked = stage.blocked
+    assert blocked["constraint"] == "no_fly"
+    assert 40 < blocked["x"] < WALL_X and "no-fly zones" in blocked["message"]
+
+
+def test_terrain_above_the_ceiling_is_a_wall():
+    doc = walled().model_dump(mode="json")
+    doc["no_fly_zones"] = []
+    doc["terrain"]["peaks"] = [{"x": 50, "y": 30, "height": 5.0, "sx": 4, "sy": 400}]
+    stage = find_corridors(Scenario.model_validate(doc))
+    assert stage.blocked["constraint"] == "terrain"
+    doc["terrain"]["peaks"][0]["height"] = 1.5  # below the 2 km ceiling: not a wall
+    assert find_corridors(Scenario.model_validate(doc)).corridors
+
+
+def test_a_defended_gap_costs_more_than_a_clear_one():
+    radar = [(WALL_X, 31.5, 7.0)]
+    both = walled(gaps=[31.5, 6.5], radars=radar)  # near gap on the line, defended; far gap clear
+    defended_only = walled(gaps=[31.5, 6.5], radars=radar, plug=[6.5])
+    chosen = find_corridors(both)
+    assert abs(crossing_y(chosen.corridors[0]) - 6.5) < 3.5
+    forced = find_corridors(defended_only)
+    assert abs(crossing_y(forced.corridors[0]) - 31.5) < 3.5
+    assert forced.graph_costs[0] > chosen.graph_costs[0]
+    # and in the planner's own cost, the fitted seeds agree
+    problem = PathProblem(both)
+    f_clear, _ = problem.evaluate(route_seeds(problem).seeds[:1])
+    f_defended, _ = problem.evaluate(route_seeds(PathProblem(defended_only)).seeds[:1])
+    assert f_defended[0] > f_clear[0]
+    # an unguarded near gap would be the better one
+    assert abs(crossing_y(find_corridors(walled(gaps=[31.5, 6.5])).corridors[0]) - 31.5) < 3.5
+
+
+def test_seeded_plan_is_deterministic_and_reports_the_stage():
+    scenario = walled(gaps=[11.5])
+    a = make_plan(scenario, seed=4, max_fe=3000)
+    b = make_plan(scenario, seed=4, max_fe=3000)
+    for doc in (a, b):
+        doc.pop("runtime_s")
+        doc["route_stage"].pop("runtime_s")
+    assert a == b
+    assert a["init"] == "routes" and a["feasible"] and a["evaluations"] == 3000
+    stage = a["route_stage"]
+    assert 0 <= stage["chosen"] < len(stage["corridors"]) and stage["evaluations"] >= 1
+    assert a["history"][0][0] > stage["evaluations"]  # the stage's FEs come first
+    assert abs(crossing_y(np.array(a["path"])) - 11.5) < 4
+    c = make_plan(scenario, seed=5, max_fe=3000)
+    assert c["cost"] != a["cost"]
+    random = make_plan(scenario, seed=4, max_fe=3000, init="random")
+    assert random["init"] == "random" and random["route_stage"] is None
+
+
+def test_no_way_through_is_one_line_and_in_the_document(tmp_path):
+    path = tmp_path / "closed.json"
+    path.write_text(walled().model_dump_json())
+    out = tmp_path / "plan.json"
+    cmd = [sys.executable, "-m", "uavplan", "plan", str(path), "--max-fe", "1000", "--out", out]
+    r = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    assert r.returncode == 1, r.stderr
+    lines = [line for line in r.stderr.splitlines() if "no feasible path" in line]
+    assert len(lines) == 1 and "no-fly zones" in lines[0] and "Traceback" not in r.stderr
+    doc = json.loads(out.read_text())
+    assert not doc["feasible"] and doc["route_stage"]["blocked"]["constraint"] == "no_fly"
+    assert doc["route_stage"]["corridors"] == []
+    xs = np.array(doc["path"])[:, 0]
+    assert np.all(np.diff(xs) >= -1e-9)  # a forward path, never a loop
+
+
+@pytest.mark.parametrize("heading", [0, 135, 200, 290])
+def test_corridors_in_any_direction_reach_the_goal_without_going_back(heading):
+    u = np.array([np.cos(np.radians(heading)), np.sin(np.radians(heading))])
+    s, g = np.array([50, 30]) - 25 * u, np.array([50, 30]) + 25 * u
+    doc = walled().model_dump(mode="json")
+    doc["no_fly_zones"] = [{"x": 50 + 3 * u[1], "y": 30 - 3 * u[0], "radius": 6}]
+    doc["start"] = {"x": s[0], "y": s[1], "z": 0.5}
+    doc["goal"] = {"x": g[0], "y": g[1], "z": 0.5}
+    stage = route_seeds(PathProblem(Scenario.model_validate(doc)))
+    assert len(stage.corridors) >= 2  # one on each side of the zone
+    for line in stage.corridors:
+        assert np.allclose(line[0], s) and np.allclose(line[-1], g)
+        assert np.all(np.diff(line @ u) >= -1e-9)
