@@ -3,10 +3,12 @@
 A profile names its JSBSim model and where it comes from, and gives the figures the validator's
 autopilot flies by: cruise airspeed, bank limit, airspeed band (``airspeed_min_mps``: below it
 for a second is a stall; ``airspeed_max_mps``: the top of the band, halfway to which the
-overspeed protection starts), autopilot gains, the JSBSim time step and loop rates
-(``control_every`` and ``guidance_every`` JSBSim steps), and the tracking tolerance beyond which
-the validator reports a ``tracking`` violation (c172x: 100 m cross-track, 50 m altitude, about
-ten wingspans; aerosonde: 25 m and 15 m).  ``probed`` holds the limits measured by flight in JSBSim
+overspeed protection starts), ``stall_alpha_deg`` (the stall's angle of attack, with its
+source), autopilot gains, the JSBSim time step and loop rates (``control_every`` and
+``guidance_every`` JSBSim steps), the wingspan (the validator's tracking tolerance scales with
+it and the turn radius: ``validator.report.tracking_tolerance``) and, for an electric aircraft,
+``energy`` (battery capacity and drive efficiency, with its source).  ``probed`` holds the
+limits measured by flight in JSBSim
 (``uavplan aircraft NAME``); ``tests/validator/test_probe.py`` re-flies the probes and checks the
 stored figures still hold.
 

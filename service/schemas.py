@@ -100,6 +100,9 @@ class ValidateRequest(BaseModel):
     plan: PlanDocument
     aircraft: str = "c172x"
     origin: GeoOrigin | None = Field(None, description="default: planner.geo.DEFAULT_ORIGIN")
+    wind_from_deg: float = Field(0.0, ge=0, le=360, description="true, where the wind blows from")
+    wind_speed_ms: float = Field(0.0, ge=0, le=40, description="steady wind, m/s")
+    turbulence: Literal["none", "light", "moderate", "severe"] = "none"
 
     _aircraft = field_validator("aircraft")(_known_aircraft)
 

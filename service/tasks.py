@@ -61,11 +61,17 @@ def lean_plan(plan):
     return plan.model_copy(update={"scenario": lean(plan.scenario)})
 
 
-def validate_task(plan, *, aircraft: str, origin, progress=None) -> dict:
-    from validator import validate_plan
+def validate_task(plan, *, aircraft: str, origin, conditions=None, progress=None) -> dict:
+    from validator import Conditions, validate_plan
 
     plan = plan.model_copy(update={"scenario": _with_terrain(plan.scenario)})
-    report = validate_plan(plan, aircraft=aircraft, origin=origin, progress=progress)
+    report = validate_plan(
+        plan,
+        aircraft=aircraft,
+        origin=origin,
+        progress=progress,
+        conditions=Conditions(**(conditions or {})),
+    )
     return json.loads(json.dumps(report))  # plain JSON types, whatever numpy left in it
 
 

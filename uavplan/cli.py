@@ -156,6 +156,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("plan", metavar="PLAN.json")
     p.add_argument("--aircraft", default="c172x", help="aircraft profile")
     p.add_argument("--origin", help=ORIGIN_HELP)
+    p.add_argument(
+        "--wind",
+        metavar="FROM_DEG/SPEED_MS",
+        help="steady wind, e.g. 270/10 (from the west at 10 m/s; default: still air)",
+    )
+    p.add_argument(
+        "--turbulence",
+        default="none",
+        metavar="none|light|moderate|severe",
+        help="JSBSim's MIL-F-8785C turbulence",
+    )
     p.add_argument("--out", help="write the report here (default: stdout)")
 
     p = _parser(sub, "aircraft", "probe an aircraft's limits in JSBSim")

@@ -14,33 +14,53 @@ from aircraft import load_profile
 from planner.errors import UserError
 from planner.geo import DEFAULT_ORIGIN, GeoFrame, Origin
 from planner.plandoc import parse_plan
+from validator.conditions import STILL_AIR, Conditions
 
+# How far outside the scenario's bounds a control point may lie, in bounds' extents.
+BOUNDS_SLACK = 0.5
+MAX_ALTITUDE_M = 20_000.0
 # Planning margins on the probed limits (see planning_limits).
 TURN_RADIUS_MARGIN = 1.5
 CLIMB_MARGIN = 0.6
 
-__all__ = ["planning_limits", "validate_plan", "TURN_RADIUS_MARGIN", "CLIMB_MARGIN"]
+__all__ = [
+    "check_plan",
+    "planning_limits",
+    "validate_plan",
+    "Conditions",
+    "TURN_RADIUS_MARGIN",
+    "CLIMB_MARGIN",
+]
 
 
 def validate_plan(
-    plan, aircraft: str = "c172x", origin: Origin | None = None, progress=None
+    plan,
+    aircraft: str = "c172x",
+    origin: Origin | None = None,
+    progress=None,
+    conditions: Conditions | None = None,
 ) -> dict:
     """Fly ``plan`` (a :class:`planner.plandoc.PlanDocument`, or its dict or JSON) with
-    ``aircraft`` and return the flyability report.  ``origin`` places local (0, 0, 0) on the
-    globe (default ``planner.geo.DEFAULT_ORIGIN``), in the exporter's frame of the scenario
-    (``planner.geo.GeoFrame.for_scenario``); ``progress(sim_seconds_done,
-    sim_seconds_estimated)`` is called about once per simulated minute."""
+    ``aircraft`` in ``conditions`` (default still air) and return the flyability report.
+    ``origin`` places local (0, 0, 0) on the globe (default ``planner.geo.DEFAULT_ORIGIN``), in
+    the exporter's frame of the scenario (``planner.geo.GeoFrame.for_scenario``);
+    ``progress(sim_seconds_done, sim_seconds_estimated)`` is called about once per simulated
+    minute.  A plan that does not belong to its own scenario is refused (UserError)."""
     from validator.flight import fly
     from validator.reference import ReferencePath
     from validator.report import build_report
+    from validator.sim import quiet_stdout
 
     if isinstance(plan, dict | str | bytes):
         plan = parse_plan(plan)
     profile = load_profile(aircraft)
+    origin = origin or DEFAULT_ORIGIN
+    conditions = conditions or STILL_AIR
     scenario = plan.scenario
-    frame = GeoFrame.for_scenario(origin or DEFAULT_ORIGIN, scenario)
+    ctrl = check_plan(plan, origin)
+    frame = GeoFrame.for_scenario(origin, scenario)
     unit = scenario.metres_per_unit
-    ref = ReferencePath(np.asarray(plan.control_points, dtype=float) * unit)
+    ref = ReferencePath(ctrl * unit)
     if ref.length < 1.0:
         raise UserError("plan: the path is shorter than a metre; nothing to fly")
     terrain = scenario.terrain_map
@@ -48,8 +68,51 @@ def validate_plan(
     def clearance_at(x, y, z):
         return z - float(terrain.height(x / unit, y / unit)) * unit
 
-    log = fly(profile, ref, frame, clearance_at, progress)
-    return build_report(profile, scenario, ref, log)
+    with quiet_stdout():
+        log = fly(profile, ref, frame, clearance_at, progress, conditions)
+    return build_report(profile, scenario, ref, log, origin.alt, conditions)
+
+
+def check_plan(plan, origin: Origin = DEFAULT_ORIGIN) -> np.ndarray:
+    """The plan's control points (scenario units), once they are shown to be its scenario's: as
+    many as ``scenario.path.control_points`` plus start and goal, starting at the start and
+    ending at the goal, all within the scenario's bounds widened by ``BOUNDS_SLACK`` of their
+    extent, and none higher than ``MAX_ALTITUDE_M`` above MSL at ``origin`` (a plan in another
+    unit, or with absurd coordinates, is refused here)."""
+    sc = plan.scenario
+    ctrl = np.asarray(plan.control_points, dtype=float)
+    want = sc.path.control_points + 2
+    if len(ctrl) != want:
+        raise UserError(
+            f"control_points: the plan has {len(ctrl)}, its scenario {sc.name!r} asks for {want} "
+            "(path.control_points plus start and goal); the plan is not this scenario's"
+        )
+    box = np.array([sc.bounds.x, sc.bounds.y, sc.bounds.z], dtype=float)
+    extent = np.maximum(box[:, 1] - box[:, 0], 1e-9)
+    scale = float(np.max(np.abs(box)))
+    for name, point, k in (("start", sc.start, 0), ("goal", sc.goal, len(ctrl) - 1)):
+        expected = np.array([point.x, point.y, point.z])
+        if not np.allclose(ctrl[k], expected, rtol=1e-6, atol=1e-6 * scale):
+            raise UserError(
+                f"control_points[{k}]: {ctrl[k].tolist()} is not the scenario's {name} "
+                f"{expected.tolist()} ({sc.unit}); the plan is not this scenario's"
+            )
+    lo, hi = box[:, 0] - BOUNDS_SLACK * extent, box[:, 1] + BOUNDS_SLACK * extent
+    outside = np.flatnonzero(((ctrl < lo) | (ctrl > hi)).any(axis=1))
+    if len(outside):
+        k = int(outside[0])
+        raise UserError(
+            f"control_points[{k}]: {ctrl[k].tolist()} lies far outside the scenario's bounds "
+            f"({sc.unit}); the plan is not this scenario's"
+        )
+    top = origin.alt + float(ctrl[:, 2].max()) * sc.metres_per_unit
+    if top > MAX_ALTITUDE_M:
+        raise UserError(
+            f"control_points: the path reaches {top:.0f} m above MSL (origin altitude + z in "
+            f"{sc.unit}), above the {MAX_ALTITUDE_M:.0f} m any aircraft here flies; is the "
+            "scenario's unit right?"
+        )
+    return ctrl
 
 
 def planning_limits(aircraft: str, unit: str) -> dict:

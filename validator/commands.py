@@ -10,6 +10,7 @@ from aircraft import load_profile
 from planner.errors import UserError
 from planner.geo import Origin
 from planner.plandoc import load_plan
+from validator.conditions import Conditions
 
 DEFAULT_AIRCRAFT = "c172x"
 
@@ -22,8 +23,9 @@ def validate_command(args) -> int:
     aircraft = args.aircraft or DEFAULT_AIRCRAFT
     load_profile(aircraft)  # an unknown name fails before any flying
     origin = Origin.parse(args.origin) if args.origin else None
+    conditions = Conditions.parse(args.wind, args.turbulence)
     with _progress_bar() as progress:
-        report = validate_plan(plan, aircraft, origin, progress)
+        report = validate_plan(plan, aircraft, origin, progress, conditions)
     _write_json(report, args.out)
     print(_summary(report), file=sys.stderr)
     return 0 if report["flyable"] else 1

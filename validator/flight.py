@@ -14,10 +14,16 @@ Guidance (every guidance step, about 10 Hz):
   a saturated throttle and a growing altitude error rather than a stall.
 - Airspeed: the cruise speed, on the throttle.
 
-Monitoring stops the flight at the goal (along-track position reaches the end of the path), on
-a crash (height above the scenario's terrain < 0), a stall (airspeed below ``airspeed_min_mps``
-for ``STALL_S``), a timeout (``TIMEOUT_FACTOR`` times the cruise time plus ``TIMEOUT_EXTRA_S``)
-or a diverged simulation.
+Monitoring stops the flight at the goal (along-track position reaches the end of the path; the
+report then judges the miss in 3D), on a crash (height above the scenario's terrain < 0), a
+stall (airspeed below ``airspeed_min_mps``, or angle of attack beyond the profile's
+``stall_alpha_deg``, for ``STALL_S``), empty tanks (or a flat battery), a timeout
+(``TIMEOUT_FACTOR`` times the cruise time plus ``TIMEOUT_EXTRA_S``) or a diverged simulation.
+``FlightLog.reason`` says in words why a flight ended anywhere but at the goal.
+
+Fuel is read from JSBSim's tanks (``propulsion/total-fuel-lbs``); an electric aircraft's energy
+is the motor's shaft power (``propulsion/engine/power-hp``) over ``motor_efficiency`` (the
+profile's ``energy``), integrated over each guidance step.
 """
 
 from __future__ import annotations
@@ -27,8 +33,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from validator.conditions import STILL_AIR
 from validator.reference import ReferencePath
-from validator.sim import G, finite_state
+from validator.sim import FT, G, finite_state
 from validator.start import start_flight
 
 STALL_S = 1.0
@@ -51,15 +58,22 @@ LOG_COLUMNS = (
     "throttle",
     "gamma_ref_deg",
     "clearance",
-    "psi",
+    "course",  # direction of the ground velocity in the local frame, rad from +y towards +x
     "ground_speed",
+    "ground_speed_true",  # JSBSim's own, in metres on the Earth: free of the projection's scale
+    "alpha_deg",
+    "used",  # fuel burnt (kg) or energy drawn (Wh) since the start
 )
+LB = 0.45359237
+HP = 745.69987
 
 
 @dataclass
 class FlightLog:
     rows: list = field(default_factory=list)
     end: str = "running"
+    reason: str = ""
+    fuel_start_kg: float = 0.0
 
     def array(self) -> dict[str, np.ndarray]:
         data = np.array(self.rows, dtype=float).reshape(-1, len(LOG_COLUMNS))
@@ -104,10 +118,15 @@ def l1_distance(profile: dict, speed: float) -> float:
     return g["l1_damping"] * g["l1_period_s"] * speed / math.pi
 
 
-def fly(profile: dict, ref: ReferencePath, origin, clearance_at, progress=None) -> FlightLog:
+def fly(
+    profile: dict, ref: ReferencePath, origin, clearance_at, progress=None, conditions=STILL_AIR
+) -> FlightLog:
     """Fly ``ref`` from its start; ``clearance_at(x, y, z)`` gives height above terrain (m)."""
     x0, y0, z0 = ref.points[0]
-    sim, ap = start_flight(profile, origin, x0, y0, z0, ref.heading[0], ref.gamma[0])
+    sim, ap = start_flight(
+        profile, origin, x0, y0, z0, ref.heading[0], ref.gamma[0], conditions, burn_fuel=True
+    )
+    meter = EnergyMeter(profile, sim)
     t0 = sim.read("simulation/sim-time-sec")
     gains = profile["gains"]
     cruise = profile["cruise_speed_mps"]
@@ -117,13 +136,16 @@ def fly(profile: dict, ref: ReferencePath, origin, clearance_at, progress=None) 
     timeout = TIMEOUT_FACTOR * expected + TIMEOUT_EXTRA_S
     every, per = profile["control_every"], profile["guidance_every"] // profile["control_every"]
     ahead = 4 * cruise * sim.dt * profile["guidance_every"] + 4 * l1_distance(profile, cruise)
-    log = FlightLog()
-    hint, slow_since, next_progress = 0, None, PROGRESS_EVERY_S
+    log = FlightLog(fuel_start_kg=meter.fuel_start_kg)
+    hint, next_progress = 0, PROGRESS_EVERY_S
+    stall = StallWatch(profile)
+    step_s = sim.dt * profile["guidance_every"]
     while True:
         st = sim.state()
         t = st.t - t0
         if not finite_state(st):
             log.end = "diverged"
+            log.reason = f"the simulation diverged (a non-finite state) at t = {t:.1f} s"
             break
         hint, s, cross = ref.closest(st.x, st.y, hint, ahead)
         zr = ref.points[hint, 2]
@@ -152,8 +174,11 @@ def fly(profile: dict, ref: ReferencePath, origin, clearance_at, progress=None) 
                 ap.throttle,
                 math.degrees(gamma_ref),
                 clearance,
-                st.psi,
+                math.atan2(st.vx, st.vy),
                 st.ground_speed,
+                sim.read("velocities/vg-fps") * FT,
+                math.degrees(st.alpha),
+                meter.used,
             )
         )
         if s >= ref.length - 0.5:
@@ -161,16 +186,22 @@ def fly(profile: dict, ref: ReferencePath, origin, clearance_at, progress=None) 
             break
         if clearance < 0:
             log.end = "terrain"
+            log.reason = f"hit the terrain at t = {t:.1f} s"
             break
-        if st.airspeed < profile["airspeed_min_mps"]:
-            slow_since = t if slow_since is None else slow_since
-            if t - slow_since >= STALL_S:
-                log.end = "stall"
-                break
-        else:
-            slow_since = None
+        if stall(t, st):
+            log.end = "stall"
+            log.reason = stall.reason
+            break
+        if meter.empty:
+            log.end = meter.kind
+            log.reason = f"{meter.what} ran out at t = {t:.1f} s"
+            break
         if t > timeout:
             log.end = "timeout"
+            log.reason = (
+                f"timed out at t = {t:.0f} s ({TIMEOUT_FACTOR:g} x the {expected:.0f} s cruise "
+                f"time + {TIMEOUT_EXTRA_S:g} s), {s:.0f} m of {ref.length:.0f} m along the path"
+            )
             break
         if progress is not None and t >= next_progress:
             progress(t, expected)
@@ -178,9 +209,61 @@ def fly(profile: dict, ref: ReferencePath, origin, clearance_at, progress=None) 
         for _ in range(per):
             ap.step(sim)
             sim.run(every)
+        meter.update(step_s)
     if progress is not None:
         progress(log.rows[-1][0], log.rows[-1][0])
     return log
+
+
+class StallWatch:
+    """A stall: airspeed below ``airspeed_min_mps``, or angle of attack beyond the profile's
+    ``stall_alpha_deg``, held for ``STALL_S`` (a gust's spike is not a stall)."""
+
+    def __init__(self, profile: dict):
+        self.v_min = profile["airspeed_min_mps"]
+        self.alpha_max = math.radians(profile.get("stall_alpha_deg", 90.0))
+        self.since: float | None = None
+        self.reason = ""
+
+    def __call__(self, t: float, st) -> bool:
+        if st.airspeed >= self.v_min and st.alpha <= self.alpha_max:
+            self.since = None
+            return False
+        self.since = t if self.since is None else self.since
+        if t - self.since < STALL_S:
+            return False
+        self.reason = (
+            f"stalled at t = {t:.1f} s: airspeed {st.airspeed:.1f} m/s (minimum "
+            f"{self.v_min:g}), angle of attack {math.degrees(st.alpha):.1f} deg (stall "
+            f"{math.degrees(self.alpha_max):g})"
+        )
+        return True
+
+
+class EnergyMeter:
+    """Fuel burnt from JSBSim's tanks, or for an electric aircraft (profile ``energy``) the energy
+    drawn from the battery: shaft power over the motor's efficiency, summed per guidance step."""
+
+    def __init__(self, profile: dict, sim):
+        self.sim = sim
+        self.energy = profile.get("energy")
+        self.kind = "energy" if self.energy else "fuel"
+        self.what = "the battery" if self.energy else "the fuel"
+        self.fuel_start_kg = 0.0 if self.energy else sim.read("propulsion/total-fuel-lbs") * LB
+        self.used = 0.0
+
+    def update(self, dt: float) -> None:
+        if self.energy:
+            power_w = max(self.sim.read("propulsion/engine/power-hp"), 0.0) * HP
+            self.used += power_w / self.energy["motor_efficiency"] * dt / 3600.0
+        else:
+            self.used = self.fuel_start_kg - self.sim.read("propulsion/total-fuel-lbs") * LB
+
+    @property
+    def empty(self) -> bool:
+        if self.energy:
+            return self.used >= self.energy["battery_wh"]
+        return self.used >= self.fuel_start_kg - 1e-6
 
 
 def _l1_bank(st, ref: ReferencePath, s: float, cross: float, profile: dict) -> float:

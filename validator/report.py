@@ -1,27 +1,40 @@
-"""The flyability report (DESIGN.md section 8) from a flight log.
+"""The flyability report (DESIGN.md section 8) from a flight log, judged against the scenario.
 
-A violation is a stretch of the flight where the aircraft saturates a limit or leaves the
-tracking tolerance:
+What the path asks, against what the aircraft achieves where it flew (``curvature``, ``climb``,
+``dive``).  The path's demand is read from its own geometry over windows of
+``WINDOW_S`` seconds of flight and longer (``WINDOW_STEPS`` doublings): the heading change over a
+window is the turn it asks, the height gained over a window's ground distance the climb.  A
+shorter window could not matter (within a second of flight the aircraft absorbs a bend by a few
+metres of cross-track error); no longer one hides a weave or a kink, whose turn shows at full
+strength in the shortest window that spans it.  What the aircraft achieves there is its envelope
+(:mod:`validator.envelope`) at the altitude flown, turned into ground terms with the ground speed
+flown there: the tightest ground radius is ``R_min (gs / tas)^2`` (downwind a turn is wider), the
+steepest ground climb ``atan(tas sin(gamma_max) / gs)``.  A stretch is flagged where the demand
+exceeds that by more than ``RADIUS_SLACK`` (radius) or ``ANGLE_SLACK_DEG`` (angles); ``asked``
+is the path's tightest radius (steepest angle) in the stretch, ``achieved`` the aircraft's
+limit there, and ``flown`` what the flight did over it (the tightest radius of its ground
+track, its mean flight-path angle).
 
-- ``curvature``: the unclipped L1 bank command exceeds the bank limit (by ``BANK_SLACK_DEG``);
-  ``asked`` is the path's smallest turn radius over the stretch (and the L1 distance ahead),
-  ``achieved`` the smallest radius flown (ground speed over heading rate), both in metres.
-- ``climb``: full throttle while the path climbs and the aircraft is below it (by more than
-  ``LAG_FRACTION`` of the altitude tolerance); ``asked`` the path's steepest climb and
-  ``achieved`` the mean climb flown over the stretch, in degrees.
-- ``dive``: idle throttle while the path descends and the aircraft is above it or over its
-  overspeed-protection speed; dive angles in degrees, positive.
-- ``tracking``: cross-track error beyond ``tracking_tolerance.cross_track_m`` or altitude error
-  beyond ``tracking_tolerance.altitude_m`` (the profile's); ``asked`` is the tolerance and
-  ``achieved`` the worst error (m); ``axis`` says which.
-- ``terrain``: the aircraft's height above the scenario's terrain fell below 0 (the flight ends);
-  ``asked`` is the path's planned clearance there and ``achieved`` the aircraft's (m).
-- ``stall``: airspeed below ``airspeed_min_mps`` for a second (the flight ends); ``asked`` the
-  minimum airspeed, ``achieved`` the lowest flown (m/s).
+What the flight did (``tracking``, ``terrain``, ``clearance``, ``no_fly``, ``stall``, ``goal``,
+``fuel`` or ``energy``):
 
-Saturation stretches shorter than ``MIN_SATURATION_S`` are transients and not reported; gaps
-shorter than ``BRIDGE_S`` join two stretches into one.  ``x, y, z`` is the point of the
-reference path where the stretch is worst, in the scenario's unit.
+- ``tracking``: cross-track or altitude error beyond the tolerance (:func:`tracking_tolerance`);
+  ``asked`` the tolerance, ``achieved`` the worst error (m); ``axis`` says which.
+- ``terrain``: contact (height above the scenario's terrain < 0; the flight ends).
+- ``clearance``: flown below the scenario's ``min_clearance``; ``asked`` the clearance asked,
+  ``achieved`` the least flown (m).  ``clearance_min`` in the report is the least over the flight.
+- ``no_fly``: the track inside a no-fly zone; ``zone`` its index, ``achieved`` the depth (m).
+- ``stall``: the angle of attack within ``STALL_MARGIN_DEG`` of the stall for ``MIN_STALL_S``, or
+  the flight ended stalled (airspeed or angle of attack); ``asked`` the limit, ``achieved`` the
+  worst flown (deg, or m/s for an airspeed stall).
+- ``goal``: the flight did not end at the goal (a timeout, a divergence, a crash, a stall, empty
+  tanks), or ended there missing it in 3D by more than the tolerance; ``reason`` says which.
+- ``fuel`` / ``energy``: less than the reserve left at the end (``RESERVE_MIN`` minutes at the
+  flight's own mean burn rate at cruise), or the tanks / battery ran out.
+
+Stretches shorter than ``MIN_SATURATION_S`` of flight are not reported for tracking; gaps
+shorter than ``BRIDGE_S`` join stretches.  ``x, y, z`` is where the stretch is worst (on the
+path for the path's demands, on the track otherwise), in the scenario's unit.
 """
 
 from __future__ import annotations
@@ -30,36 +43,78 @@ import math
 
 import numpy as np
 
-from validator.flight import FlightLog, l1_distance, protection_speeds
+from planner.problem import inside_length
+from validator.envelope import limits_at
+from validator.flight import FlightLog
 from validator.reference import ReferencePath
 
-BANK_SLACK_DEG = 0.5
-LAG_FRACTION = 0.2
-MIN_SATURATION_S = 2.0
+WINDOW_S = 1.0
+WINDOW_STEPS = 3
+RADIUS_SLACK = 0.02
+ANGLE_SLACK_DEG = 0.25
+STALL_MARGIN_DEG = 2.0
+MIN_STALL_S = 1.0
+MIN_SATURATION_S = 0.0
 BRIDGE_S = 2.0
+RESERVE_MIN = 30.0
 TRACK_ROWS = 2000
 TURN_RATE_WINDOW_S = 1.0
 
+# Tracking tolerance (see tracking_tolerance)
+CROSS_RADIUS_FRACTION = 0.1
+CROSS_WINGSPANS = 4.0
+ALTITUDE_WINGSPANS = 2.0
+ALTITUDE_RADIUS_FRACTION = 0.05
 
-def build_report(profile, scenario, ref: ReferencePath, log: FlightLog) -> dict:
+
+def tracking_tolerance(profile: dict, acceptance_radius_m: float = 0.0) -> dict[str, float]:
+    """How far from the path a flight may stray and still be flying it.
+
+    Cross-track: the larger of ``CROSS_RADIUS_FRACTION`` of the aircraft's least turn radius
+    (an aircraft that turns wide strays wide while it rolls in) and ``CROSS_WINGSPANS``
+    wingspans; altitude: the larger of ``ALTITUDE_RADIUS_FRACTION`` of the radius and
+    ``ALTITUDE_WINGSPANS`` wingspans.  A mission flown waypoint by waypoint adds the acceptance
+    radius to the cross-track tolerance: the autopilot turns for the next leg that far before
+    the waypoint.  c172x: 43.8 m and 21.9 m; aerosonde: 11.6 m and 5.8 m.
+    """
+    radius = limits_at(profile, 0.0)["min_turn_radius_m"]
+    span = profile["wingspan_m"]
+    cross = max(CROSS_RADIUS_FRACTION * radius, CROSS_WINGSPANS * span) + acceptance_radius_m
+    altitude = max(ALTITUDE_RADIUS_FRACTION * radius, ALTITUDE_WINGSPANS * span)
+    return {"cross_track_m": _r(cross), "altitude_m": _r(altitude)}
+
+
+def build_report(
+    profile, scenario, ref: ReferencePath, log: FlightLog, origin_alt: float, conditions
+) -> dict:
     d = log.array()
     unit = scenario.metres_per_unit
-    violations = _violations(profile, ref, log, d, unit)
-    violations.sort(key=lambda v: (v["t_start_s"], v["limit"]))
+    tol = tracking_tolerance(profile)
+    found = _path_demands(profile, ref, d, origin_alt, unit)
+    found += _tracking(d, ref, tol, unit)
+    found += _clearance(d, scenario, unit)
+    found += _no_fly(d, scenario, unit)
+    found += _stall(profile, d, log, unit)
+    found += _goal(d, ref, log, tol, unit)
+    energy, shortfall = _energy(profile, d, log, unit)
+    found += shortfall
+    found.sort(key=lambda v: (v["t_start_s"], v["limit"]))
     cross, alt = np.abs(d["cross_track"]), np.abs(d["alt_error"])
-    probed = profile.get("probed", {})
-    return {
+    flown_alt = float(np.mean(d["z"])) + origin_alt
+    at_alt = limits_at(profile, flown_alt)
+    report = {
         "aircraft": profile["name"],
-        "flyable": log.end == "goal" and not violations,
+        "flyable": not found,
         "end": log.end,
-        "duration_s": round(float(d["t"][-1]), 2),
+        "duration_s": _r(d["t"][-1]),
+        "conditions": conditions.as_dict(),
         "errors": {
             "cross_track_max_m": _r(cross.max()),
             "cross_track_rms_m": _r(math.sqrt(np.mean(cross**2))),
             "altitude_max_m": _r(alt.max()),
             "altitude_rms_m": _r(math.sqrt(np.mean(alt**2))),
         },
-        "tolerance": dict(profile["tracking_tolerance"]),
+        "tolerance": tol,
         "limits": {
             "planned": {
                 "min_turn_radius_m": _r(unit / scenario.uav.max_curvature),
@@ -71,13 +126,15 @@ def build_report(profile, scenario, ref: ReferencePath, log: FlightLog) -> dict:
                 "max_climb_deg": _r(math.degrees(max(ref.gamma.max(), 0.0))),
                 "max_dive_deg": _r(math.degrees(max(-ref.gamma.min(), 0.0))),
             },
-            "aircraft": {
-                k: probed.get(k) for k in ("min_turn_radius_m", "max_climb_deg", "max_dive_deg")
-            },
+            "aircraft": {k: _r(v) for k, v in at_alt.items()} | {"altitude_m": _r(flown_alt)},
         },
-        "violations": violations,
+        "exposure": _exposure(d, scenario, unit),
+        "clearance_min": _r(float(d["clearance"].min()) / unit, 4 if unit > 1 else 2),
+        "violations": found,
         "track": _track(d, unit),
     }
+    report.update(energy)
+    return report
 
 
 def _radius(curvature: float) -> float | None:
@@ -89,94 +146,120 @@ def _r(v: float, digits: int = 2) -> float:
     return round(float(v), digits) + 0.0  # no -0.0
 
 
-def _violations(profile, ref, log, d, unit) -> list[dict]:
-    t = d["t"]
-    tol = profile["tracking_tolerance"]
-    v_low, v_high = protection_speeds(profile)
-    lag = LAG_FRACTION * tol["altitude_m"]
-    radius = _flown_radius(d)
+# -- what the path asks against what the aircraft achieves ------------------------------------
+def _path_demands(profile, ref: ReferencePath, d, origin_alt, unit) -> list[dict]:
+    """``curvature``, ``climb`` and ``dive`` stretches of the path (see the module docstring)."""
+    s = ref.s
+    flown_s = np.maximum.accumulate(d["s"])
+    cruise = profile["cruise_speed_mps"]
+
+    def along(column, default):  # a flight column at each path sample (the unflown part: default)
+        values = np.interp(s, flown_s, d[column])
+        return np.where(s <= flown_s[-1], values, default)
+
+    gs = np.maximum(along("ground_speed_true", cruise), 1.0)
+    tas = np.maximum(along("airspeed", cruise), 1.0)
+    limits = limits_at(profile, ref.points[:, 2] + origin_alt)
+    radius_ok = limits["min_turn_radius_m"] * (gs / tas) ** 2 * (1 - RADIUS_SLACK)
+    climb_ok = np.degrees(np.arctan(tas * np.sin(np.radians(limits["max_climb_deg"])) / gs))
+    dive_ok = np.degrees(np.arctan(tas * np.sin(np.radians(limits["max_dive_deg"])) / gs))
+    heading = np.unwrap(ref.heading)
+    n = len(s)
+    turn_flag, climb_flag, dive_flag = (np.zeros(n, bool) for _ in range(3))
+    for k in range(WINDOW_STEPS):
+        w = cruise * WINDOW_S * 2**k
+        j = np.minimum(np.searchsorted(s, s + w), n - 1)
+        mid = np.minimum(np.searchsorted(s, s + w / 2), n - 1)  # a window's demand, at its middle
+        run = s[j] - s
+        ok = run > 0.5 * w  # a window cut short by the goal asks nothing more than its parent
+        with np.errstate(divide="ignore", invalid="ignore"):
+            r_w = np.where(ok, run / np.abs(heading[j] - heading), np.inf)
+            rise = ref.points[j, 2] - ref.points[:, 2]
+            angle = np.where(ok, np.degrees(np.arctan2(rise, run)), 0.0)
+        turn_flag[mid[r_w < radius_ok[mid]]] = True
+        climb_flag[mid[angle > climb_ok[mid] + ANGLE_SLACK_DEG]] = True
+        dive_flag[mid[-angle > dive_ok[mid] + ANGLE_SLACK_DEG]] = True
+    half = int(np.searchsorted(s, cruise * WINDOW_S / 2))  # a stretch reaches half a window out
+    point_radius = 1.0 / np.maximum(ref.curvature, 1e-12)
     found = []
-    bank_sat = np.abs(d["bank_cmd_deg"]) > profile["bank_limit_deg"] + BANK_SLACK_DEG
-    ahead = l1_distance(profile, profile["cruise_speed_mps"])
-    for i0, i1 in _stretches(t, bank_sat, MIN_SATURATION_S):
-        sl = ref.index_range(d["s"][i0], d["s"][i1] + ahead)
-        k = sl.start + int(np.argmax(ref.curvature[sl]))
+    for i0, i1 in _runs(turn_flag, half):
+        k = i0 + int(np.argmin(point_radius[i0 : i1 + 1]))
+        flown = _flown_min_radius(d, s[i0], s[i1])
+        achieved = radius_ok[k] / (1 - RADIUS_SLACK)
         found.append(
-            _item(
-                "curvature",
-                t,
-                i0,
-                i1,
-                ref.points[k],
-                unit,
-                1.0 / max(ref.curvature[k], 1e-12),
-                np.nanmin(radius[i0 : i1 + 1]),
+            _path_item(
+                "curvature", d, s, i0, i1, ref.points[k], unit, point_radius[k], achieved, flown
             )
         )
-    climbing = (d["throttle"] >= 0.995) & (d["gamma_ref_deg"] > 0) & (d["alt_error"] > lag)
-    for i0, i1 in _stretches(t, climbing, MIN_SATURATION_S):
-        sl = ref.index_range(d["s"][i0], d["s"][i1])
-        k = sl.start + int(np.argmax(ref.gamma[sl]))
-        found.append(
-            _item(
-                "climb",
-                t,
-                i0,
-                i1,
-                ref.points[k],
-                unit,
-                math.degrees(ref.gamma[k]),
-                np.mean(d["gamma_deg"][i0 : i1 + 1]),
+    for name, flag, ok, sign in (
+        ("climb", climb_flag, climb_ok, 1.0),
+        ("dive", dive_flag, dive_ok, -1.0),
+    ):
+        steep = sign * np.degrees(ref.gamma)
+        for i0, i1 in _runs(flag, half):
+            k = i0 + int(np.argmax(steep[i0 : i1 + 1]))
+            flown = _flown_mean(d, "gamma_deg", s[i0], s[i1])
+            flown = None if flown is None else sign * flown
+            found.append(
+                _path_item(name, d, s, i0, i1, ref.points[k], unit, steep[k], ok[k], flown)
             )
-        )
-    above = (d["alt_error"] < -lag) | (d["airspeed"] > v_high)
-    diving = (d["throttle"] <= 0.005) & (d["gamma_ref_deg"] < 0) & above
-    for i0, i1 in _stretches(t, diving, MIN_SATURATION_S):
-        sl = ref.index_range(d["s"][i0], d["s"][i1])
-        k = sl.start + int(np.argmin(ref.gamma[sl]))
-        found.append(
-            _item(
-                "dive",
-                t,
-                i0,
-                i1,
-                ref.points[k],
-                unit,
-                -math.degrees(ref.gamma[k]),
-                -np.mean(d["gamma_deg"][i0 : i1 + 1]),
-            )
-        )
-    found += _tracking(d, ref, tol, unit)
-    last = len(t) - 1
-    ref_at_end = np.array(ref.at(d["s"][last]))
-    if log.end == "terrain":
-        planned = d["clearance"][last] + d["alt_error"][last]
-        found.append(
-            _item("terrain", t, last, last, ref_at_end, unit, planned, d["clearance"][last])
-        )
-    if log.end == "stall":
-        i0 = int(np.searchsorted(t, t[last] - 1.0))
-        found.append(
-            _item(
-                "stall",
-                t,
-                i0,
-                last,
-                ref_at_end,
-                unit,
-                profile["airspeed_min_mps"],
-                d["airspeed"][i0:].min(),
-            )
-        )
     return found
 
 
+def _runs(flag: np.ndarray, reach: int) -> list[tuple[int, int]]:
+    """Index ranges [i0, i1] where ``flag`` holds, each widened by ``reach`` samples either
+    side (and runs that then touch joined)."""
+    if reach:
+        hits = np.flatnonzero(flag)
+        grown = np.zeros(len(flag) + 1, np.int32)
+        np.add.at(grown, np.maximum(hits - reach, 0), 1)
+        np.add.at(grown, np.minimum(hits + reach + 1, len(flag)), -1)
+        flag = np.cumsum(grown[:-1]) > 0
+    edges = np.diff(np.r_[0, flag.astype(np.int8), 0])
+    starts, ends = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1) - 1
+    return [(int(a), int(b)) for a, b in zip(starts, ends, strict=True)]
+
+
+def _flight_rows(d, s0, s1) -> np.ndarray:
+    return np.flatnonzero((d["s"] >= s0) & (d["s"] <= s1))
+
+
+def _flown_min_radius(d, s0, s1) -> float | None:
+    rows = _flight_rows(d, s0, s1)
+    return None if len(rows) == 0 else float(np.min(_flown_radius(d)[rows]))
+
+
+def _flown_mean(d, column, s0, s1) -> float | None:
+    rows = _flight_rows(d, s0, s1)
+    return None if len(rows) == 0 else float(np.mean(d[column][rows]))
+
+
+def _path_item(limit, d, s, i0, i1, point, unit, asked, achieved, flown) -> dict:
+    """A violation of the path's own geometry, timed by when the flight was there (the goal's
+    time beyond the end of a shortened flight)."""
+    flown_s = np.maximum.accumulate(d["s"])
+    t0, t1 = (float(np.interp(v, flown_s, d["t"])) for v in (s[i0], s[i1]))
+    item = {
+        "limit": limit,
+        "t_start_s": _r(t0),
+        "t_end_s": _r(t1),
+        "x": _r(point[0] / unit, 4),
+        "y": _r(point[1] / unit, 4),
+        "z": _r(point[2] / unit, 4),
+        "asked": _r(asked),
+        "achieved": _r(achieved),
+    }
+    item["flown"] = None if flown is None or not math.isfinite(flown) else _r(flown)
+    return item
+
+
+# -- what the flight did ----------------------------------------------------------------------
 def _tracking(d, ref, tol, unit) -> list[dict]:
     t = d["t"]
     ratio_x = np.abs(d["cross_track"]) / tol["cross_track_m"]
     ratio_z = np.abs(d["alt_error"]) / tol["altitude_m"]
     out = []
-    for i0, i1 in _stretches(t, (ratio_x > 1) | (ratio_z > 1), 0.0):
+    for i0, i1 in _stretches(t, (ratio_x > 1) | (ratio_z > 1), MIN_SATURATION_S):
         span = slice(i0, i1 + 1)
         kx, kz = i0 + int(np.argmax(ratio_x[span])), i0 + int(np.argmax(ratio_z[span]))
         if ratio_x[kx] >= ratio_z[kz]:
@@ -192,6 +275,118 @@ def _tracking(d, ref, tol, unit) -> list[dict]:
         item["axis"] = axis
         out.append(item)
     return out
+
+
+def _clearance(d, scenario, unit) -> list[dict]:
+    t, clearance = d["t"], d["clearance"]
+    asked = scenario.uav.min_clearance * unit
+    out = []
+    for i0, i1 in _stretches(t, clearance < asked, 0.0):
+        k = i0 + int(np.argmin(clearance[i0 : i1 + 1]))
+        limit = "terrain" if clearance[k] < 0 else "clearance"
+        out.append(_item(limit, t, i0, i1, _flown_point(d, k), unit, asked, clearance[k]))
+    return out
+
+
+def _no_fly(d, scenario, unit) -> list[dict]:
+    t, out = d["t"], []
+    for n, zone in enumerate(scenario.no_fly_zones):
+        depth = zone.radius * unit - np.hypot(d["x"] - zone.x * unit, d["y"] - zone.y * unit)
+        for i0, i1 in _stretches(t, depth > 0, 0.0):
+            k = i0 + int(np.argmax(depth[i0 : i1 + 1]))
+            item = _item("no_fly", t, i0, i1, _flown_point(d, k), unit, 0.0, depth[k])
+            item["zone"] = n
+            out.append(item)
+    return out
+
+
+def _stall(profile, d, log, unit) -> list[dict]:
+    t, alpha = d["t"], d["alpha_deg"]
+    stall_alpha = profile.get("stall_alpha_deg")
+    out = []
+    if stall_alpha is not None:
+        near = alpha > stall_alpha - STALL_MARGIN_DEG
+        for i0, i1 in _stretches(t, near, MIN_STALL_S):
+            k = i0 + int(np.argmax(alpha[i0 : i1 + 1]))
+            asked = stall_alpha - STALL_MARGIN_DEG
+            out.append(_item("stall", t, i0, i1, _flown_point(d, k), unit, asked, alpha[k]))
+    if log.end == "stall" and not out:
+        last = len(t) - 1
+        i0 = int(np.searchsorted(t, t[last] - 1.0))
+        k = i0 + int(np.argmin(d["airspeed"][i0:]))
+        item = _item(
+            "stall",
+            t,
+            i0,
+            last,
+            _flown_point(d, k),
+            unit,
+            profile["airspeed_min_mps"],
+            d["airspeed"][k],
+        )
+        out.append(item)
+    return out
+
+
+def _goal(d, ref, log, tol, unit) -> list[dict]:
+    t = d["t"]
+    last = len(t) - 1
+    goal = ref.points[-1]
+    if log.end != "goal":
+        item = _item("goal", t, last, last, goal, unit, 0.0, ref.length - d["s"][last])
+        item["reason"] = log.reason or log.end
+        return [item]
+    dz, cross = d["alt_error"][last], d["cross_track"][last]
+    if abs(dz) <= tol["altitude_m"] and abs(cross) <= tol["cross_track_m"]:
+        return []
+    miss = math.hypot(dz, cross)
+    item = _item("goal", t, last, last, goal, unit, math.hypot(*tol.values()), miss)
+    where = "below" if dz > 0 else "above"
+    item["reason"] = (
+        f"reached the goal {abs(dz):.0f} m {where} it and {abs(cross):.0f} m to its side "
+        f"(tolerance {tol['altitude_m']:g} m, {tol['cross_track_m']:g} m)"
+    )
+    return [item]
+
+
+def _energy(profile, d, log, unit) -> tuple[dict, list[dict]]:
+    """The report's ``fuel`` (kg) or ``energy`` (Wh), and a violation when the reserve is gone."""
+    t, used = d["t"], d["used"]
+    duration = max(float(t[-1]), 1e-9)
+    rate_per_min = float(used[-1]) / duration * 60.0
+    reserve = RESERVE_MIN * rate_per_min
+    electric = "energy" in profile
+    start = profile["energy"]["battery_wh"] if electric else log.fuel_start_kg
+    remaining = start - float(used[-1])
+    u = "wh" if electric else "kg"
+    key = "energy" if electric else "fuel"
+    figures = {
+        key: {
+            f"start_{u}": _r(start),
+            f"used_{u}": _r(used[-1]),
+            f"remaining_{u}": _r(remaining),
+            f"reserve_{u}": _r(reserve),
+        }
+    }
+    if remaining >= reserve and log.end != key:
+        return figures, []
+    last = len(t) - 1
+    i0 = int(np.searchsorted(used, start - reserve))
+    i0 = min(i0, last)
+    return figures, [_item(key, t, i0, last, _flown_point(d, i0), unit, reserve, remaining)]
+
+
+def _exposure(d, scenario, unit) -> dict[str, float]:
+    track = np.column_stack([d["x"], d["y"], d["z"]]) / unit
+    out = {}
+    for kind, items in (("radar", scenario.radars), ("artillery", scenario.artillery)):
+        circles = np.array([[c.x, c.y, c.radius] for c in items], dtype=float).reshape(-1, 3)
+        out[kind] = _r(inside_length(track, circles), 4 if unit > 1 else 1)
+    return out
+
+
+def _flown_point(d, k) -> np.ndarray:
+    return np.array([d["x"][k], d["y"][k], d["z"][k]])
 
 
 def _item(limit, t, i0, i1, point, unit, asked, achieved) -> dict:
@@ -224,8 +419,9 @@ def _stretches(t: np.ndarray, flag: np.ndarray, min_s: float) -> list[tuple[int,
 
 
 def _flown_radius(d) -> np.ndarray:
-    """Turn radius flown, ground speed over the heading rate over a TURN_RATE_WINDOW_S window."""
-    t, psi = d["t"], np.unwrap(d["psi"])
+    """Turn radius flown: ground speed over the rate of the ground track's direction, over a
+    TURN_RATE_WINDOW_S window (the body's heading would add the sideslip's swings)."""
+    t, psi = d["t"], np.unwrap(d["course"])
     if len(t) < 3:
         return np.full(len(t), np.inf)
     half = max(1, int(round(TURN_RATE_WINDOW_S / 2 / max(np.median(np.diff(t)), 1e-9))))

@@ -10,7 +10,11 @@ JSBSim's state after the initial conditions.
 
 from __future__ import annotations
 
+import ctypes
 import math
+import os
+import sys
+from contextlib import contextmanager
 from dataclasses import dataclass
 
 import jsbsim
@@ -23,6 +27,8 @@ FT = 0.3048
 GROUND_BELOW_M = 2000.0
 G = 9.80665
 EARTH_RADIUS_M = 6371008.8  # mean: the height correction of the scale is 1e-4 at 600 m
+
+MAX_OUTPUTS = 16  # output directives a model may declare (c172x has three)
 
 jsbsim.FGJSBBase().debug_lvl = 0  # no banner on stdout
 
@@ -84,6 +90,7 @@ class Sim:
             self.fdm.set_aircraft_path(str(folder))
         if not self.fdm.load_model(profile["jsbsim_model"]):
             raise RuntimeError(f"JSBSim could not load {profile['jsbsim_model']!r}")
+        _no_output_files(self.fdm)
         self.fdm.set_dt(profile["dt_s"])
         self.dt = self.fdm.get_delta_t()
 
@@ -168,6 +175,48 @@ class Sim:
 
     def read(self, name: str) -> float:
         return self.fdm[name]
+
+
+def _no_output_files(fdm) -> None:
+    """Turn the model's output directives off before ``run_ic`` opens them: c172x would write a
+    194 MiB ``JSBout172B.csv`` into the working folder on every flight.  Disabling alone does not
+    stop the file from being created, so file outputs are pointed at the null device as well."""
+    for k in range(MAX_OUTPUTS):
+        if fdm.get_output_filename(k):
+            fdm.set_output_filename(k, os.devnull)
+    fdm.disable_output()
+
+
+@contextmanager
+def quiet_stdout():
+    """JSBSim prints some messages (a failed trim, an engine that will not start) with C++'s
+    ``std::cout``, whatever its debug level: stdout is for the report alone, so file descriptor 1
+    points at the null device meanwhile."""
+    sys.stdout.flush()
+    saved, python_stdout = os.dup(1), sys.stdout
+    null = os.open(os.devnull, os.O_WRONLY)
+    try:
+        os.dup2(null, 1)
+        with open(os.devnull, "w") as sys.stdout:  # where the jsbsim module's own prints go
+            yield
+    finally:
+        sys.stdout = python_stdout
+        _flush_native_stdout()
+        os.dup2(saved, 1)
+        os.close(saved)
+        os.close(null)
+
+
+def _flush_native_stdout() -> None:
+    """Flush C++'s ``std::cout`` (JSBSim writes some lines without ``std::endl``, and they would
+    come out later, into the report) and C's stdio buffers."""
+    try:
+        lib = ctypes.CDLL("libstdc++.so.6")
+        cout = ctypes.addressof(ctypes.c_char.in_dll(lib, "_ZSt4cout"))
+        lib._ZNSo5flushEv(ctypes.c_void_p(cout))
+    except (OSError, ValueError, AttributeError):  # another C++ runtime: stdio's flush must do
+        pass
+    ctypes.CDLL(None).fflush(None)
 
 
 def finite_state(state: State) -> bool:

@@ -21,7 +21,8 @@ import jsbsim
 
 from planner.errors import UserError
 from validator.autopilot import Autopilot
-from validator.sim import Sim
+from validator.conditions import STILL_AIR
+from validator.sim import FT, Sim, quiet_stdout
 
 SETTLE_S = 40.0
 SPIN_UP_S = 4.0
@@ -31,20 +32,54 @@ def control_dt(sim: Sim) -> float:
     return sim.dt * sim.profile["control_every"]
 
 
-def start_flight(profile: dict, origin, x, y, z, heading, gamma=0.0) -> tuple[Sim, Autopilot]:
-    """A trimmed aircraft at local (x, y, z) metres, heading (rad from +y towards +x), climbing at
-    ``gamma`` (rad) when it can; returns the sim and its autopilot holding the trim."""
-    sim = Sim(profile, origin)
-    # Endurance is not the question: the aircraft flies at its probed weight, tanks never empty.
-    sim.fdm["propulsion/fuel_freeze"] = 1
+def start_flight(
+    profile: dict, origin, x, y, z, track, gamma=0.0, conditions=STILL_AIR, burn_fuel=False
+) -> tuple[Sim, Autopilot]:
+    """A trimmed aircraft at local (x, y, z) metres, its ground track along ``track`` (rad from
+    +y towards +x: the heading is crabbed into the wind), climbing at ``gamma`` (rad) when it
+    can; returns the sim and its autopilot holding the trim.  Fuel burns when ``burn_fuel``
+    (the flights); the probes fly at a fixed weight."""
     speed = profile["cruise_speed_mps"]
-    if profile.get("trim", "jsbsim") == "jsbsim":
-        throttle, elevator = _jsbsim_trim(sim, x, y, z, heading, gamma, speed)
-        ap = Autopilot(profile, control_dt(sim), throttle, elevator)
-    else:
-        ap = _settle(sim, x, y, z, heading, gamma, speed)
+    heading = crab_heading(track, speed, conditions.wind_vector_ms)
+    with quiet_stdout():
+        sim = Sim(profile, origin)
+        sim.fdm["propulsion/fuel_freeze"] = 1
+        if profile.get("trim", "jsbsim") == "jsbsim":
+            throttle, elevator = _jsbsim_trim(sim, x, y, z, heading, gamma, speed)
+            ap = Autopilot(profile, control_dt(sim), throttle, elevator)
+        else:
+            ap = _settle(sim, x, y, z, heading, gamma, speed)
+        if conditions != STILL_AIR:
+            _into_the_wind(sim, conditions)
+    sim.fdm["propulsion/fuel_freeze"] = 0 if burn_fuel else 1
     ap.gamma_cmd = gamma
     return sim, ap
+
+
+def _into_the_wind(sim: Sim, conditions) -> None:
+    """JSBSim's trim fails in wind, and its initial conditions mix airspeed and wind
+    unpredictably: so the aircraft is trimmed in still air (on the crabbed heading), then started
+    again with the same attitude and a ground velocity of its air velocity plus the wind, and
+    the air set moving (``run_ic`` keeps the controls and the spinning propeller)."""
+    f = sim.fdm
+    east, north = conditions.wind_vector_ms
+    attitude = {k: f[f"attitude/{k}-deg"] for k in ("phi", "theta", "psi")}
+    vn, ve, vd = (f[f"velocities/v-{k}-fps"] for k in ("north", "east", "down"))
+    for k, v in attitude.items():
+        f[f"ic/{k}-deg" if k != "psi" else "ic/psi-true-deg"] = v
+    f["ic/vn-fps"], f["ic/ve-fps"], f["ic/vd-fps"] = vn + north / FT, ve + east / FT, vd
+    for name in ("ic/p-rad_sec", "ic/q-rad_sec", "ic/r-rad_sec"):
+        f[name] = 0.0
+    f.run_ic()
+    conditions.apply(f)
+
+
+def crab_heading(track: float, airspeed: float, wind_en) -> float:
+    """The heading whose air velocity plus the wind runs along ``track`` (both rad from +y
+    towards +x); a crosswind beyond the airspeed leaves the heading on the track."""
+    east, north = wind_en
+    cross = east * math.cos(track) - north * math.sin(track)  # wind to the right of the track
+    return track + math.asin(max(-1.0, min(1.0, -cross / airspeed)))
 
 
 def _jsbsim_trim(sim, x, y, z, heading, gamma, speed) -> tuple[float, float]:

@@ -49,8 +49,14 @@ async def submit_validation(request: Request, response: Response) -> dict:
     """Fly a plan in JSBSim as a job; the result is the flyability report (DESIGN.md 8)."""
     req = await read_plan_carrier(request, ValidateRequest)
     origin = req.origin.to_origin() if req.origin else None
+    conditions = {k: getattr(req, k) for k in ("wind_from_deg", "wind_speed_ms", "turbulence")}
     job = request.app.state.jobs.submit(
-        "validate", validate_task, lean_plan(req.plan), aircraft=req.aircraft, origin=origin
+        "validate",
+        validate_task,
+        lean_plan(req.plan),
+        aircraft=req.aircraft,
+        origin=origin,
+        conditions=conditions,
     )
     return accepted(request, response, job)
 

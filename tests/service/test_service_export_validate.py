@@ -84,7 +84,8 @@ def _short_flight() -> dict:
 
 
 def test_validation_job_flies_the_plan(client):
-    body = {"plan": _short_flight(), "aircraft": "c172x", "origin": ORIGIN}
+    conditions = {"wind_from_deg": 90.0, "wind_speed_ms": 5.0, "turbulence": "light"}
+    body = {"plan": _short_flight(), "aircraft": "c172x", "origin": ORIGIN, **conditions}
     r = client.post("/jobs/validate", json=body)
     assert r.status_code == 202, r.text
     assert r.json()["kind"] == "validate"
@@ -101,6 +102,7 @@ def test_validation_job_flies_the_plan(client):
     report = status["result"]
     assert report["aircraft"] == "c172x" and isinstance(report["flyable"], bool)
     assert report["duration_s"] > 30 and len(report["track"]) > 10
+    assert report["conditions"] == conditions
     json.dumps(report, allow_nan=False)
 
 
@@ -109,6 +111,9 @@ def test_validation_job_flies_the_plan(client):
     [
         ({"aircraft": "concorde"}, ["body", "aircraft"]),
         ({"origin": {"lat": 1}}, ["body", "origin", "lon"]),
+        ({"wind_speed_ms": 41}, ["body", "wind_speed_ms"]),
+        ({"wind_from_deg": -1}, ["body", "wind_from_deg"]),
+        ({"turbulence": "storm"}, ["body", "turbulence"]),
     ],
 )
 def test_bad_validation_request_is_422(client, edit, loc):

@@ -46,6 +46,10 @@ def test_validate_to_stdout_and_exit_1_when_not_flyable(tmp_path, capsys):
         (["--aircraft", "concorde"], "concorde"),
         (["--origin", "91,8,0"], "latitude"),
         (["--origin", "north"], "origin"),
+        (["--wind", "270"], "wind"),
+        (["--wind", "270/55"], "wind: speed"),
+        (["--wind", "400/5"], "wind: direction"),
+        (["--turbulence", "storm"], "turbulence"),
     ],
 )
 def test_validate_bad_options(plan_file, capsys, extra, needle):
@@ -77,3 +81,15 @@ def test_aircraft_text_and_unknown(capsys):
     assert "V^2/(g tan phi)" in text and "max climb" in text
     assert main(["aircraft", "nope"]) == 2
     one_line_error(capsys, "nope")
+
+
+def test_validate_in_wind_echoes_the_conditions(plan_file, tmp_path):
+    out = tmp_path / "report.json"
+    argv = ["validate", str(plan_file), "--aircraft", "aerosonde", "--wind", "180/8"]
+    assert main([*argv, "--turbulence", "light", "--out", str(out)]) in (0, 1)
+    report = json.loads(out.read_text())
+    assert report["conditions"] == {
+        "wind_from_deg": 180.0,
+        "wind_speed_ms": 8.0,
+        "turbulence": "light",
+    }

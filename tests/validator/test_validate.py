@@ -11,12 +11,26 @@ from planner.geo import Origin
 from tests.validator.conftest import SIZE, Z0, step_climb_plan, weave_plan
 from validator import validate_plan
 from validator.flight import fly
+from validator.conditions import STILL_AIR
+from validator.envelope import limits_at
 from validator.reference import ReferencePath
 from validator.report import build_report
 from validator.synthetic import flat_scenario, hand_plan
 
 UAV = "aerosonde"
-REPORT_KEYS = {"aircraft", "flyable", "duration_s", "errors", "limits", "violations", "track"}
+REPORT_KEYS = {
+    "aircraft",
+    "flyable",
+    "duration_s",
+    "errors",
+    "limits",
+    "violations",
+    "track",
+    "conditions",
+    "exposure",
+    "clearance_min",
+    "energy",
+}
 
 
 def kinds(report):
@@ -36,8 +50,8 @@ def test_gentle_plan_is_flyable_with_small_errors(gentle_plan):
         > load_profile(UAV)["probed"]["min_turn_radius_m"]
     )
     assert report["limits"]["aircraft"] == {
-        k: load_profile(UAV)["probed"][k]
-        for k in ("min_turn_radius_m", "max_climb_deg", "max_dive_deg")
+        "altitude_m": Z0,
+        **limits_at(load_profile(UAV), Z0),
     }
     track = report["track"]
     assert all(len(row) == 7 for row in track)
@@ -94,8 +108,10 @@ def test_path_into_terrain_is_named_terrain():
     report = validate_plan(plan, UAV)
     assert not report["flyable"] and report["end"] == "terrain"
     (hit,) = [v for v in report["violations"] if v["limit"] == "terrain"]
-    assert hit["achieved"] < 0 and hit["asked"] < 0  # the plan itself was below the terrain
+    assert hit["achieved"] < 0 and hit["asked"] == 10.0  # the scenario's min_clearance
     assert 1000 < hit["x"] < SIZE / 2
+    (goal,) = [v for v in report["violations"] if v["limit"] == "goal"]
+    assert "hit the terrain" in goal["reason"]
     assert report["duration_s"] < SIZE / 2 / 25.0
 
 
@@ -118,7 +134,7 @@ def test_stall_ends_the_flight_and_is_named(gentle_plan):
     profile = load_profile(UAV) | {"airspeed_min_mps": 26.0}
     ref = ReferencePath(np.asarray(gentle_plan.control_points))
     log = fly(profile, ref, Origin(47.0, 8.0, 0.0), lambda x, y, z: z)
-    report = build_report(profile, gentle_plan.scenario, ref, log)
+    report = build_report(profile, gentle_plan.scenario, ref, log, 0.0, STILL_AIR)
     assert report["end"] == "stall" and not report["flyable"]
     (stall,) = [v for v in report["violations"] if v["limit"] == "stall"]
     assert stall["asked"] == 26.0 and stall["achieved"] < 26.0

@@ -1,0 +1,163 @@
+"""The verdict on hand-made c172x paths: the right limit, at the right place (issue 13).
+
+The c172x turns no tighter than about 440 m and climbs about 6 degrees; each path is 4 km, about
+80 s of flight."""
+
+import json
+import math
+import os
+
+import numpy as np
+import pytest
+
+from aircraft import load_profile
+from planner.errors import UserError
+from planner.geo import Origin
+from tests.validator import handmade
+from validator import Conditions, validate_plan
+from validator.reference import ReferencePath
+
+AIRCRAFT = "c172x"
+R_MIN = load_profile(AIRCRAFT)["probed"]["min_turn_radius_m"]
+
+
+def kinds(report):
+    return sorted({v["limit"] for v in report["violations"]})
+
+
+def only(report, limit):
+    return [v for v in report["violations"] if v["limit"] == limit]
+
+
+def test_weave_of_150_m_turns_is_curvature_at_each_turn():
+    plan = handmade.weave(267.0)
+    assert 1 / ReferencePath(np.asarray(plan.control_points)).curvature.max() == pytest.approx(
+        150, abs=3
+    )
+    report = validate_plan(plan, AIRCRAFT)
+    assert not report["flyable"]
+    turns = only(report, "curvature")
+    # the seven free points make seven bends; each is named where the path bends
+    assert len(turns) == 7
+    assert sorted(round(v["x"]) for v in turns)[1:-1] == [1199, 1600, 2000, 2400, 2801]
+    assert min(v["asked"] for v in turns) == pytest.approx(150, abs=3)
+    assert all(v["achieved"] == pytest.approx(R_MIN, rel=0.01) for v in turns)
+
+
+def test_gentle_weave_is_flyable():
+    report = validate_plan(handmade.weave(30.0), AIRCRAFT)
+    assert report["flyable"], report["violations"]
+    assert report["limits"]["path"]["min_turn_radius_m"] > 2 * R_MIN
+
+
+def test_20_degree_kink_at_135_m_is_curvature_at_the_kink():
+    report = validate_plan(handmade.kink(20.0, 48.3), AIRCRAFT)
+    (turn,) = report["violations"]
+    assert turn["limit"] == "curvature"
+    assert turn["asked"] == pytest.approx(135, abs=3)
+    assert (turn["x"], turn["y"]) == pytest.approx((2000, 0), abs=10)
+    # the aircraft cut the corner by a few metres: tracking alone would have let it pass
+    assert report["errors"]["cross_track_max_m"] < report["tolerance"]["cross_track_m"]
+
+
+def test_skim_6_7_m_over_a_crest_when_10_m_is_asked_is_clearance_at_the_crest():
+    report = validate_plan(handmade.crest(6.7), AIRCRAFT)
+    assert kinds(report) == ["clearance"]
+    (low,) = report["violations"]
+    assert low["asked"] == 10.0 and low["achieved"] == pytest.approx(6.7, abs=1.5)
+    assert low["x"] == pytest.approx(handmade.LENGTH / 2, abs=60)
+    assert report["clearance_min"] == low["achieved"]
+    assert report["end"] == "goal"
+
+
+def test_77_degree_end_climb_is_climb_at_the_end_and_a_missed_goal():
+    report = validate_plan(handmade.end_climb(100.0, 23.0), AIRCRAFT)
+    (climb,) = only(report, "climb")
+    assert climb["asked"] == pytest.approx(77, abs=1)
+    assert climb["x"] > handmade.LENGTH - 100
+    (goal,) = only(report, "goal")
+    assert goal["achieved"] > report["tolerance"]["altitude_m"]
+    assert "below" in goal["reason"]
+
+
+def test_2_degree_climb_is_flyable():
+    report = validate_plan(handmade.steady_climb(2.0), AIRCRAFT)
+    assert report["flyable"], report["violations"]
+
+
+@pytest.mark.parametrize("far", [0.0, 600_000.0])
+def test_a_450_m_turn_is_flyable_at_the_origin_and_600_km_from_it(far):
+    plan = handmade.turn(503.0, far)
+    radius = 1 / ReferencePath(np.asarray(plan.control_points)).curvature.max()
+    assert radius == pytest.approx(450, abs=3)
+    report = validate_plan(plan, AIRCRAFT, origin=Origin(47.0, 8.0, 0.0))
+    assert report["flyable"], report["violations"]
+
+
+def test_report_has_the_scenario_fields_and_echoes_the_conditions():
+    conditions = Conditions(250.0, 10.0, "light")
+    report = validate_plan(handmade.weave(30.0), AIRCRAFT, conditions=conditions)
+    assert report["conditions"] == {
+        "wind_from_deg": 250.0,
+        "wind_speed_ms": 10.0,
+        "turbulence": "light",
+    }
+    assert report["exposure"] == {"radar": 0.0, "artillery": 0.0}
+    fuel = report["fuel"]
+    assert fuel["start_kg"] == pytest.approx(260 * 0.45359237, abs=0.01)
+    # about 17 kg/h at cruise: 80 s burns a few hundred grams
+    assert 0.1 < fuel["used_kg"] < 1.0
+    assert fuel["remaining_kg"] == pytest.approx(fuel["start_kg"] - fuel["used_kg"], abs=0.02)
+    assert fuel["reserve_kg"] == pytest.approx(
+        fuel["used_kg"] / report["duration_s"] * 1800, rel=0.02
+    )
+    json.dumps(report)
+
+
+def test_crosswind_is_flown_along_the_ground_path():
+    """20 m/s from the north on a path due east: the aircraft crabs, its track stays on it."""
+    report = validate_plan(handmade.steady_climb(0.0), AIRCRAFT, conditions=Conditions(0, 20))
+    assert report["flyable"], report["violations"]
+    assert report["errors"]["cross_track_max_m"] < 10
+    # a ground speed of sqrt(50^2 - 20^2) = 45.8 m/s over 4 km
+    assert report["duration_s"] == pytest.approx(4000 / math.sqrt(50**2 - 20**2), rel=0.05)
+
+
+def test_same_turbulent_flight_same_report():
+    conditions = Conditions(90.0, 5.0, "moderate")
+    plan = handmade.weave(30.0)
+    assert validate_plan(plan, AIRCRAFT, conditions=conditions) == validate_plan(
+        plan, AIRCRAFT, conditions=conditions
+    )
+
+
+def test_no_output_files_and_nothing_on_stdout(tmp_path, capfd, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    # a start JSBSim cannot trim prints its complaints on stdout: they must not show
+    with pytest.raises(UserError, match="cannot trim"):
+        validate_plan(handmade.weave(30.0), AIRCRAFT, origin=Origin(47.0, 8.0, 12000.0))
+    validate_plan(handmade.weave(30.0), AIRCRAFT)
+    assert capfd.readouterr().out == ""
+    assert os.listdir(tmp_path) == []
+
+
+def _doc(plan):
+    return json.loads(plan.model_dump_json())
+
+
+@pytest.mark.parametrize(
+    ("edit", "needle"),
+    [
+        (lambda d: d["control_points"].pop(3), "control_points: the plan has 10"),
+        (lambda d: d["control_points"][0].__setitem__(0, 5.0), "control_points[0]"),
+        (lambda d: d["control_points"][-1].__setitem__(2, 900.0), "goal"),
+        (lambda d: d["control_points"][4].__setitem__(1, 1e300), "control_points[4]"),
+        (lambda d: d["scenario"].__setitem__("unit", "km"), "control_points"),
+    ],
+)
+def test_a_plan_not_of_its_scenario_is_refused_in_one_line(edit, needle):
+    doc = _doc(handmade.weave(30.0))
+    edit(doc)
+    with pytest.raises(UserError, match=needle.replace("[", r"\[").replace("]", r"\]")) as err:
+        validate_plan(doc, AIRCRAFT)
+    assert "\n" not in str(err.value)
