@@ -10,9 +10,9 @@ from planner.errors import UserError
 from planner.geo import Origin
 from tests.validator.conftest import SIZE, Z0, step_climb_plan, weave_plan
 from validator import validate_plan
-from validator.flight import fly
 from validator.conditions import STILL_AIR
 from validator.envelope import limits_at
+from validator.flight import fly
 from validator.reference import ReferencePath
 from validator.report import build_report
 from validator.synthetic import flat_scenario, hand_plan
