@@ -70,10 +70,12 @@ def _refuse_other_experiment(out: Path, scenario: str, max_fe: int, init: str) -
 
 
 def with_aircraft_limits(scenario: Scenario, aircraft: str) -> Scenario:
-    """The scenario with its ``uav`` curvature and climb limits taken from the aircraft."""
+    """The scenario with its ``uav`` curvature and climb limits taken from the aircraft, at the
+    scenario's altitude band (its bounds' z, read as metres above MSL)."""
     from validator import planning_limits
 
-    limits = planning_limits(aircraft, scenario.unit)
+    band = tuple(v * scenario.metres_per_unit for v in scenario.bounds.z)
+    limits = planning_limits(aircraft, scenario.unit, band)
     uav = scenario.uav.model_copy(update=limits)
     return Scenario.model_validate({**scenario.model_dump(), "uav": uav.model_dump()})
 

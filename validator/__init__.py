@@ -115,25 +115,31 @@ def check_plan(plan, origin: Origin = DEFAULT_ORIGIN) -> np.ndarray:
     return ctrl
 
 
-def planning_limits(aircraft: str, unit: str) -> dict:
+def planning_limits(aircraft: str, unit: str, band_m: tuple[float, float] | None = None) -> dict:
     """``{"max_curvature": 1/unit, "max_climb_deg": deg}`` for planning with ``aircraft``.
 
     From the limits stored in the profile's ``probed`` (measured by flight in JSBSim, see
-    :mod:`validator.probe`; ``tests/validator/test_probe.py`` checks they still hold):
-    the turn radius is the probed minimum times ``TURN_RADIUS_MARGIN``, and the climb angle is
-    ``CLIMB_MARGIN`` times the smaller of the probed sustained climb and dive angles (the planner
+    :mod:`validator.probe`; ``tests/validator/test_probe.py`` checks they still hold): over the
+    altitude band ``band_m`` (metres above MSL) the most demanding of the envelope's limits
+    there (:func:`validator.envelope.band_limits`), or without a band the limits probed at
+    300 m.  The turn radius is that radius times ``TURN_RADIUS_MARGIN``, and the climb angle
+    ``CLIMB_MARGIN`` times the smaller of the sustained climb and dive angles (the planner
     applies one angle to climbs and dives alike).  The margins leave room for the autopilot's
     lag in entering turns and climbs, for the spline's curvature between the planner's samples,
     and for the airspeed lost in a climbing turn.
     """
+    from validator.envelope import band_limits
+
     if unit not in ("m", "km"):
         raise UserError(f"unit: expected 'm' or 'km', got {unit!r}")
-    probed = load_profile(aircraft).get("probed")
+    profile = load_profile(aircraft)
+    probed = profile.get("probed")
     if not probed:
         raise UserError(
             f"aircraft: {aircraft!r} has no probed limits; run uavplan aircraft {aircraft}"
         )
+    limits = band_limits(profile, *band_m) if band_m else probed
     per_unit = 1000.0 if unit == "km" else 1.0
-    radius_m = probed["min_turn_radius_m"] * TURN_RADIUS_MARGIN
-    climb = CLIMB_MARGIN * min(probed["max_climb_deg"], probed["max_dive_deg"])
+    radius_m = limits["min_turn_radius_m"] * TURN_RADIUS_MARGIN
+    climb = CLIMB_MARGIN * min(limits["max_climb_deg"], limits["max_dive_deg"])
     return {"max_curvature": per_unit / radius_m, "max_climb_deg": round(climb, 3)}

@@ -5,7 +5,9 @@ level, 1500 m and 3000 m; see :mod:`validator.probe`): ``min_turn_radius_m``, ``
 and ``max_dive_deg``.  Between rows the limits are interpolated linearly; beyond the highest row
 they are extrapolated along its last two rows (the climb falls with the air's density, and a
 limit read as constant above the table would be optimistic), never below zero climb; below the
-lowest row the lowest row holds.  A profile without an envelope falls back to its single
+lowest row the lowest row holds.  The extrapolation only ever makes a limit more demanding (the
+Aerosonde's electric motor loses no power with height in its model, so its climb improves over
+the table: above it, its highest row holds).  A profile without an envelope falls back to its single
 ``probed`` figures.
 """
 
@@ -39,7 +41,9 @@ def limits_at(profile: dict, altitude_msl_m) -> dict[str, np.ndarray | float]:
         v = np.interp(alt, heights, values)
         if len(rows) >= 2:
             slope = (values[-1] - values[-2]) / (heights[-1] - heights[-2])
-            v = np.where(alt > heights[-1], values[-1] + slope * (alt - heights[-1]), v)
+            beyond = values[-1] + slope * (alt - heights[-1])
+            worse = np.maximum if key == "min_turn_radius_m" else np.minimum
+            v = np.where(alt > heights[-1], worse(beyond, values[-1]), v)
         if key != "min_turn_radius_m":
             v = np.maximum(v, 0.0)
         out[key] = float(v) if v.ndim == 0 else v

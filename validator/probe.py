@@ -30,16 +30,61 @@ from validator.sim import G
 from validator.start import start_flight
 
 PROBE_ALTITUDE_M = 300.0
+ENVELOPE_ALTITUDES_M = (0.0, 1500.0, 3000.0)
+FPM = 196.850394  # ft/min per m/s
 SETTLE_S = 40.0
 STEADY_S = 40.0
 SPEED_TO_GAMMA = (0.02, 0.004)  # PI gains, rad per (m/s) and per (m/s * s)
 
 
-def probe_aircraft(name: str) -> dict:
+def probe_aircraft(name: str, envelope: bool = False) -> dict:
+    """The limits at ``PROBE_ALTITUDE_M``; with ``envelope``, also the table at
+    ``ENVELOPE_ALTITUDES_M`` (``envelope``) and, where the profile names a book figure
+    (``book_climb``), the full-throttle climb rate at the book's speed and altitude beside it."""
+    from validator.sim import quiet_stdout
+
     profile = load_profile(name)
-    turn = probe_turn(profile)
-    climb = probe_path_angle(profile, throttle=1.0, speed=profile["cruise_speed_mps"])
-    dive = probe_path_angle(profile, throttle=0.0, speed=protection_speeds(profile)[1])
+    with quiet_stdout():
+        found = _probe_at(profile, PROBE_ALTITUDE_M)
+        if envelope:
+            found["envelope"] = [envelope_row(profile, h) for h in ENVELOPE_ALTITUDES_M]
+            if "book_climb" in profile:
+                found["book_climb"] = book_climb(profile)
+    return found
+
+
+def envelope_row(profile: dict, altitude: float) -> dict:
+    limits = _probe_at(profile, altitude)
+    climb = limits["climb"]
+    return {
+        "altitude_m": altitude,
+        "min_turn_radius_m": limits["min_turn_radius_m"],
+        "max_climb_deg": limits["max_climb_deg"],
+        "max_dive_deg": limits["max_dive_deg"],
+        "climb_rate_fpm": round(
+            climb["airspeed_mps"] * math.sin(math.radians(climb["gamma_deg"])) * FPM
+        ),
+    }
+
+
+def book_climb(profile: dict) -> dict:
+    """Full throttle at the book's best-rate-of-climb airspeed and altitude, against the book."""
+    book = profile["book_climb"]
+    flown = probe_path_angle(profile, 1.0, book["airspeed_mps"], book["altitude_m"])
+    rate = flown["airspeed_mps"] * math.sin(math.radians(flown["gamma_deg"])) * FPM
+    return {
+        "airspeed_mps": flown["airspeed_mps"],
+        "altitude_m": book["altitude_m"],
+        "rate_fpm": round(rate),
+        "book_rate_fpm": book["rate_fpm"],
+        "error_pct": round(100 * (rate - book["rate_fpm"]) / book["rate_fpm"], 1),
+    }
+
+
+def _probe_at(profile: dict, altitude: float) -> dict:
+    turn = probe_turn(profile, altitude)
+    climb = probe_path_angle(profile, 1.0, profile["cruise_speed_mps"], altitude)
+    dive = probe_path_angle(profile, 0.0, protection_speeds(profile)[1], altitude)
     return {
         "min_turn_radius_m": turn["radius_m"],
         "turn": turn,
@@ -47,7 +92,7 @@ def probe_aircraft(name: str) -> dict:
         "climb": climb,
         "max_dive_deg": round(-dive["gamma_deg"], 2),
         "dive": dive,
-        "altitude_m": PROBE_ALTITUDE_M,
+        "altitude_m": altitude,
         "jsbsim_version": jsbsim.__version__,
     }
 
@@ -64,16 +109,16 @@ def _fly(sim, ap, seconds: float, each=None):
             sim.run(every)
 
 
-def probe_turn(profile: dict) -> dict:
+def probe_turn(profile: dict, altitude: float = PROBE_ALTITUDE_M) -> dict:
     """Steady turn at the bank limit and cruise airspeed."""
-    sim, ap = start_flight(profile, DEFAULT_ORIGIN, 0.0, 0.0, PROBE_ALTITUDE_M, 0.0)
+    sim, ap = start_flight(profile, DEFAULT_ORIGIN, 0.0, 0.0, altitude, 0.0)
     k = profile["gains"]["altitude_k"]
     v = profile["cruise_speed_mps"]
     ap.bank_cmd = math.radians(profile["bank_limit_deg"])
     samples = []
 
     def hold_altitude(st):
-        dz = PROBE_ALTITUDE_M - st.z
+        dz = altitude - st.z
         ap.gamma_cmd = math.asin(max(-0.5, min(0.5, k * dz / v)))
         samples.append((st.x, st.y, st.airspeed, st.phi, st.t, st.z))
 
@@ -95,13 +140,15 @@ def probe_turn(profile: dict) -> dict:
     }
 
 
-def probe_path_angle(profile: dict, throttle: float, speed: float) -> dict:
+def probe_path_angle(
+    profile: dict, throttle: float, speed: float, altitude: float = PROBE_ALTITUDE_M
+) -> dict:
     """Steady flight-path angle at a pinned throttle with the elevator holding ``speed``, measured
-    over a window centred on ``PROBE_ALTITUDE_M``: a first flight finds how far the aircraft
-    climbs or sinks before and into the window, the second starts offset by that much."""
-    first = _steady_path_angle(profile, throttle, speed, PROBE_ALTITUDE_M)
-    offset = first["altitude_m"] - PROBE_ALTITUDE_M
-    return _steady_path_angle(profile, throttle, speed, PROBE_ALTITUDE_M - offset)
+    over a window centred on ``altitude``: a first flight finds how far the aircraft climbs or
+    sinks before and into the window, the second starts offset by that much."""
+    first = _steady_path_angle(profile, throttle, speed, altitude)
+    offset = first["altitude_m"] - altitude
+    return _steady_path_angle(profile, throttle, speed, altitude - offset)
 
 
 def _steady_path_angle(profile: dict, throttle: float, speed: float, start_z: float) -> dict:

@@ -5,7 +5,8 @@ import pytest
 from aircraft import load_profile, profile_names
 from planner.errors import UserError
 from validator import CLIMB_MARGIN, TURN_RADIUS_MARGIN, planning_limits
-from validator.probe import probe_aircraft
+from validator.envelope import band_limits, limits_at
+from validator.probe import envelope_row, probe_aircraft
 
 
 @pytest.mark.parametrize("name", profile_names())
@@ -34,3 +35,43 @@ def test_planning_limits_bad_input():
         planning_limits("nope", "m")
     with pytest.raises(UserError, match="unit"):
         planning_limits("c172x", "ft")
+
+
+@pytest.mark.parametrize("name", profile_names())
+def test_stored_envelope_still_holds_at_3000_m(name):
+    profile = load_profile(name)
+    (stored,) = [r for r in profile["probed"]["envelope"] if r["altitude_m"] == 3000.0]
+    fresh = envelope_row(profile, 3000.0)
+    assert fresh["max_climb_deg"] == pytest.approx(stored["max_climb_deg"], abs=0.2)
+    assert fresh["max_dive_deg"] == pytest.approx(stored["max_dive_deg"], abs=0.2)
+
+
+def test_envelope_interpolates_and_extrapolates_only_towards_worse():
+    c172x = load_profile("c172x")
+    rows = {r["altitude_m"]: r for r in c172x["probed"]["envelope"]}
+    mid = limits_at(c172x, 750.0)["max_climb_deg"]
+    assert mid == pytest.approx((rows[0.0]["max_climb_deg"] + rows[1500.0]["max_climb_deg"]) / 2)
+    slope = (rows[3000.0]["max_climb_deg"] - rows[1500.0]["max_climb_deg"]) / 1500
+    assert limits_at(c172x, 4000.0)["max_climb_deg"] == pytest.approx(
+        rows[3000.0]["max_climb_deg"] + 1000 * slope
+    )
+    aerosonde = load_profile("aerosonde")
+    top = max(aerosonde["probed"]["envelope"], key=lambda r: r["altitude_m"])
+    assert limits_at(aerosonde, 4500.0)["max_climb_deg"] <= top["max_climb_deg"]
+
+
+def test_planning_takes_the_limits_at_the_altitude_band():
+    band = band_limits(load_profile("c172x"), 0.0, 3000.0)
+    assert band["max_climb_deg"] == pytest.approx(3.4, abs=0.3)  # the 3000 m row
+    high = planning_limits("c172x", "m", (0.0, 3000.0))
+    low = planning_limits("c172x", "m", (0.0, 500.0))
+    assert high["max_climb_deg"] == pytest.approx(CLIMB_MARGIN * band["max_climb_deg"], abs=1e-3)
+    assert high["max_climb_deg"] < low["max_climb_deg"]
+
+
+def test_c172x_climb_against_the_book():
+    """The c172x climbs about a third faster than the C172P's book at sea level (see
+    validator/README.md); the stored figure is what the model flies."""
+    book = load_profile("c172x")["probed"]["book_climb"]
+    assert book["book_rate_fpm"] == 715
+    assert book["error_pct"] == pytest.approx(100 * (book["rate_fpm"] / 715 - 1), abs=0.2)

@@ -19,7 +19,7 @@ def test_valley_is_a_uav_scale_scenario():
 
 def test_plan_with_aircraft_limits_is_flyable():
     sc = with_aircraft_limits(load_scenario("valley"), "aerosonde")
-    limits = planning_limits("aerosonde", "m")
+    limits = planning_limits("aerosonde", "m", (0.0, 1200.0))  # the valley's bounds z
     assert sc.uav.max_climb_deg == pytest.approx(limits["max_climb_deg"])
     assert sc.uav.max_curvature == pytest.approx(limits["max_curvature"])
     plan = make_plan(sc, seed=1, max_fe=6000)
