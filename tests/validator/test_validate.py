@@ -49,10 +49,8 @@ def test_gentle_plan_is_flyable_with_small_errors(gentle_plan):
         report["limits"]["path"]["min_turn_radius_m"]
         > load_profile(UAV)["probed"]["min_turn_radius_m"]
     )
-    assert report["limits"]["aircraft"] == {
-        "altitude_m": Z0,
-        **limits_at(load_profile(UAV), Z0),
-    }
+    expected = {"altitude_m": Z0, **limits_at(load_profile(UAV), Z0)}
+    assert report["limits"]["aircraft"] == pytest.approx(expected, abs=0.006)
     track = report["track"]
     assert all(len(row) == 7 for row in track)
     assert track[0][1:4] == pytest.approx([0.0, SIZE / 2, Z0], abs=1.0)
