@@ -55,6 +55,19 @@ class RouteStage(BaseModel):
     blocked: Blocked | None = None
 
 
+class Violation(BaseModel):
+    """One stretch of samples ``i_start..i_end`` of ``path`` breaking one constraint; ``x, y, z``
+    its worst point, ``amount`` its share of the constraint's term (``planner.violations``)."""
+
+    constraint: Literal["terrain", "curvature", "climb", "no_fly"]
+    i_start: int = Field(ge=0)
+    i_end: int = Field(ge=0)
+    x: Finite
+    y: Finite
+    z: Finite
+    amount: Finite
+
+
 class PlanDocument(BaseModel):
     model_config = ConfigDict(extra="ignore", allow_inf_nan=False)
 
@@ -69,6 +82,7 @@ class PlanDocument(BaseModel):
     terms: Terms
     exposure: Exposure
     constraints: Constraints
+    violations: list[Violation] = Field(default_factory=list)
     control_points: list[Vec3] = Field(min_length=2)
     path: list[Vec3] = Field(min_length=2)
     history: list[tuple[float, float, float]]

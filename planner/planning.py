@@ -9,6 +9,7 @@ from planner.optimizers import minimize
 from planner.problem import CONSTRAINT_TERMS, COST_TERMS, TERMS, PathProblem
 from planner.routes import seed_run
 from planner.scenario import Scenario
+from planner.violations import find_violations
 
 HISTORY_POINTS = 200
 RACE_FE = 0  # FEs of the short seeded run per corridor (0: one FE each), chosen on the suite
@@ -82,6 +83,7 @@ def plan_document(problem: PathProblem, result, seeding=None) -> dict:
         "terms": {k: terms[k] for k in COST_TERMS},
         "exposure": problem.exposure(path),
         "constraints": {k: terms[k] for k in CONSTRAINT_TERMS},
+        "violations": find_violations(problem, result.x),
         "control_points": problem.control_points(x)[0].tolist(),
         "path": path.tolist(),
         "history": thin_history(result.history).tolist(),

@@ -160,6 +160,11 @@ class PathProblem:
     def threat_circles(self) -> dict[str, np.ndarray]:
         return {"radar": self._radars, "artillery": self._artillery}
 
+    @property
+    def no_fly_circles(self) -> np.ndarray:
+        """(K, 3) centre x, y and radius of each no-fly zone."""
+        return self._no_fly
+
     def exposure(self, path: np.ndarray) -> dict[str, float]:
         """Length of the polyline ``path`` (samples, 3) flown inside radar and inside artillery
         circles (the union of each kind), computed exactly on the segments."""
