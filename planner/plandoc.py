@@ -99,6 +99,25 @@ class PlanDocument(BaseModel):
         return self
 
 
+def summary(doc: dict) -> str:
+    """The plan in one line: cost and its terms, exposure, feasibility (with the broken
+    constraints), e.g. ``cost 1060.5 (radar 6.7, artillery 0, length 1053.8), exposure radar
+    13.5 km, artillery 0 km, feasible``."""
+    unit = doc["scenario"]["unit"]
+    terms = ", ".join(f"{k} {_figure(v)}" for k, v in doc["terms"].items())
+    exposure = ", ".join(f"{k} {_figure(v)} {unit}" for k, v in doc["exposure"].items())
+    if doc["feasible"]:
+        state = "feasible"
+    else:
+        broken = ", ".join(f"{k} {v:.4g}" for k, v in doc["constraints"].items() if v > 0)
+        state = f"INFEASIBLE (violation {doc['violation']:.4g}: {broken})"
+    return f"cost {doc['cost']:.1f} ({terms}), exposure {exposure}, {state}"
+
+
+def _figure(value: float) -> str:
+    return "0" if value == 0 else f"{value:.1f}"
+
+
 def parse_plan(data: dict | str | bytes) -> PlanDocument:
     try:
         if isinstance(data, dict):

@@ -160,7 +160,23 @@ class Scenario(_Model):
                 )
         for end in ("start", "goal"):
             self._check_endpoint(end, getattr(self, end))
+        self._check_distinct_ends()
         return self
+
+    def _check_distinct_ends(self) -> None:
+        """A mission needs two ends at least one terrain cell apart horizontally: closer, the
+        map matrix cannot tell them apart, and the planner would fly a loop to nowhere."""
+        s, g = self.start, self.goal
+        if (s.x, s.y, s.z) == (g.x, g.y, g.z):
+            raise ValueError(
+                f"goal: ({g.x}, {g.y}, {g.z}) is the start; start and goal must differ"
+            )
+        gap = math.hypot(g.x - s.x, g.y - s.y)
+        if gap < self.terrain.cell:
+            raise ValueError(
+                f"goal: ({g.x}, {g.y}) is {gap:.6g} {self.unit} from start, closer than one "
+                f"terrain cell (terrain.cell {self.terrain.cell:.6g})"
+            )
 
     def _check_endpoint(self, name: str, p: Point) -> None:
         b = self.bounds

@@ -9,6 +9,7 @@ from pathlib import Path
 from planner.errors import UserError
 from planner.experiment import executor_for, parse_algorithms, run_experiment, table5_markdown
 from planner.optimizers import ALGORITHMS
+from planner.plandoc import summary
 from planner.planning import make_plan
 from planner.scenario import Scenario, load_scenario
 
@@ -24,9 +25,8 @@ def plan_command(args) -> int:
         from planner.plots import plot_plan
 
         plot_plan(doc, args.plot)
-    state = "feasible" if doc["feasible"] else f"INFEASIBLE (violation {doc['violation']:.4g})"
     print(
-        f"{scenario.name}: cost {doc['cost']:.2f}, {state}, {doc['evaluations']} FEs in "
+        f"{scenario.name}: {summary(doc)}, {doc['evaluations']} FEs in "
         f"{doc['runtime_s']:.2f} s" + (f" -> {args.out}" if args.out else ""),
         file=sys.stderr,
     )

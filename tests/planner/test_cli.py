@@ -32,6 +32,18 @@ def test_plan_writes_the_plan_document_and_plot(tmp_path):
     assert set(doc["exposure"]) == {"radar", "artillery"}
     assert [h[0] for h in doc["history"]] == sorted(h[0] for h in doc["history"])
     assert png.stat().st_size > 10_000
+    line = r.stderr.strip().splitlines()[-1]
+    t, e = doc["terms"], doc["exposure"]
+
+    def fig(v):
+        return "0" if v == 0 else f"{v:.1f}"
+
+    assert (
+        f"paper-table3: cost {doc['cost']:.1f} (radar {fig(t['radar'])}, "
+        f"artillery {fig(t['artillery'])}, length {fig(t['length'])}), "
+        f"exposure radar {fig(e['radar'])} km, artillery {fig(e['artillery'])} km, feasible, "
+        "3000 FEs in "
+    ) in line, line
 
 
 def test_same_seed_gives_the_same_plan(tmp_path):
@@ -62,6 +74,8 @@ def test_same_seed_gives_the_same_plan(tmp_path):
             ["path.control_points"],
         ),
         (json.dumps(flat_scenario()).replace('"z": 1}', '"z": NaN}', 1), ["start.z"]),
+        (json.dumps(flat_scenario(goal={"x": -5, "y": 0, "z": 1})), ["goal", "is the start"]),
+        (json.dumps(flat_scenario(goal={"x": -5.5, "y": 0, "z": 1})), ["goal", "terrain cell"]),
     ],
 )
 def test_bad_scenario_exits_2_with_one_line_and_no_traceback(tmp_path, content, words):

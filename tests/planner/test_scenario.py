@@ -62,6 +62,10 @@ def _error(doc) -> str:
         ),
         ({"terrain": {"type": "peaks", "cell": 1e-6, "peaks": []}}, "terrain.cell"),
         ({"surprise": 1}, "surprise"),
+        ({"path": {"threat_distance": "closest"}}, "path.threat_distance"),
+        ({"goal": {"x": -5, "y": 0, "z": 1}}, "goal: (-5.0, 0.0, 1.0) is the start"),
+        ({"goal": {"x": -4.5, "y": 0.5, "z": 3}}, "closer than one terrain cell"),
+        ({"goal": {"x": -5, "y": 0, "z": 4}}, "goal: (-5.0, 0.0) is 0 km from start"),
     ],
 )
 def test_bad_input_names_the_field(change, field):
@@ -102,3 +106,11 @@ def test_schema_command_prints_json_schema():
 )
 def test_absurd_magnitudes_are_refused_by_field(change, field):
     assert field in _error(flat_scenario(**change))
+
+
+def test_ends_one_cell_apart_are_a_mission():
+    doc = flat_scenario(goal={"x": -4, "y": 0, "z": 1})  # cell 1.0
+    assert parse_scenario(doc).goal.x == -4
+    assert parse_scenario(
+        flat_scenario(path={"threat_distance": "sample"})
+    ).path.threat_distance == ("sample")

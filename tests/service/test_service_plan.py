@@ -121,6 +121,24 @@ BAD_FIELDS = [
     ),
     ("terrain too fine", "scenario.terrain.cell", 0.4, ["body", "scenario", "terrain", "cell"]),
     ("bad unit", "scenario.unit", "furlong", ["body", "scenario", "unit"]),
+    (
+        "goal at the start",
+        "scenario.goal",
+        {"x": 100, "y": 50, "z": 0.15},
+        ["body", "scenario", "goal"],
+    ),
+    (
+        "goal within a cell of the start",
+        "scenario.goal",
+        {"x": 100.5, "y": 50.5, "z": 0.3},
+        ["body", "scenario", "goal"],
+    ),
+    (
+        "unknown threat distance",
+        "scenario.path.threat_distance",
+        "centre",
+        ["body", "scenario", "path", "threat_distance"],
+    ),
 ]
 
 
