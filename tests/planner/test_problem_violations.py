@@ -83,7 +83,7 @@ def test_amounts_add_up_to_the_constraint_terms_on_random_paths():
 def test_a_feasible_plan_has_no_violations_and_an_infeasible_one_has_some():
     doc = make_plan(load_scenario(), "gbso-cr", seed=1, max_fe=3000)
     assert doc["feasible"] and doc["violations"] == []
-    doc = make_plan(load_scenario(), "de", seed=1, max_fe=300)
+    doc = make_plan(load_scenario(), "de", seed=1, max_fe=300, init="random")
     assert not doc["feasible"]
     assert {v["constraint"] for v in doc["violations"]} == {
         k for k, value in doc["constraints"].items() if value > 0
