@@ -167,6 +167,12 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="none|light|moderate|severe",
         help="JSBSim's MIL-F-8785C turbulence",
     )
+    p.add_argument(
+        "--mission",
+        metavar="FILE",
+        help="fly this exported .waypoints or .plan file leg by leg, as an autopilot does, "
+        "instead of the spline (needs the --origin it was exported at)",
+    )
     p.add_argument("--out", help="write the report here (default: stdout)")
 
     p = _parser(sub, "aircraft", "probe an aircraft's limits in JSBSim")

@@ -8,6 +8,8 @@ by segment, what the aircraft could not fly (DESIGN.md section 8).
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 
 from aircraft import load_profile
@@ -39,13 +41,18 @@ def validate_plan(
     origin: Origin | None = None,
     progress=None,
     conditions: Conditions | None = None,
+    mission=None,
 ) -> dict:
     """Fly ``plan`` (a :class:`planner.plandoc.PlanDocument`, or its dict or JSON) with
     ``aircraft`` in ``conditions`` (default still air) and return the flyability report.
     ``origin`` places local (0, 0, 0) on the globe (default ``planner.geo.DEFAULT_ORIGIN``), in
     the exporter's frame of the scenario (``planner.geo.GeoFrame.for_scenario``);
     ``progress(sim_seconds_done, sim_seconds_estimated)`` is called about once per simulated
-    minute.  A plan that does not belong to its own scenario is refused (UserError)."""
+    minute.  A plan that does not belong to its own scenario is refused (UserError).
+
+    With ``mission`` (a ``.waypoints`` or ``.plan`` file's path, or its mission items), the
+    exported mission is flown instead of the spline, leg by leg as an autopilot flies it
+    (:mod:`validator.mission`), and the report's ``mission`` says so."""
     from validator.flight import fly
     from validator.reference import ReferencePath
     from validator.report import build_report
@@ -68,9 +75,21 @@ def validate_plan(
     def clearance_at(x, y, z):
         return z - float(terrain.height(x / unit, y / unit)) * unit
 
+    guide, about = ref, None
+    if mission is not None:
+        from validator.mission import MissionGuide, load_mission, mission_route
+
+        items = load_mission(mission) if isinstance(mission, str | Path) else list(mission)
+        points, radii, about = mission_route(items, plan, origin)
+        guide = MissionGuide(points, radii)
     with quiet_stdout():
-        log = fly(profile, ref, frame, clearance_at, progress, conditions)
-    return build_report(profile, scenario, ref, log, origin.alt, conditions)
+        log = fly(profile, guide, frame, clearance_at, progress, conditions)
+    if about is None:
+        return build_report(profile, scenario, ref, log, origin.alt, conditions)
+    report = build_report(
+        profile, scenario, ref, log, origin.alt, conditions, about["acceptance_radius_m"]
+    )
+    return {**report, "mission": about}
 
 
 def check_plan(plan, origin: Origin = DEFAULT_ORIGIN) -> np.ndarray:

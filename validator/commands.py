@@ -24,8 +24,11 @@ def validate_command(args) -> int:
     load_profile(aircraft)  # an unknown name fails before any flying
     origin = Origin.parse(args.origin) if args.origin else None
     conditions = Conditions.parse(args.wind, args.turbulence)
+    mission = getattr(args, "mission", None)
+    if mission and origin is None:
+        raise UserError("--mission: give the --origin the mission was exported at")
     with _progress_bar() as progress:
-        report = validate_plan(plan, aircraft, origin, progress, conditions)
+        report = validate_plan(plan, aircraft, origin, progress, conditions, mission)
     _write_json(report, args.out)
     print(_summary(report), file=sys.stderr)
     return 0 if report["flyable"] else 1
@@ -78,6 +81,8 @@ def _write_json(doc: dict, out: str | None) -> None:
 
 def _summary(report: dict) -> str:
     verdict = "flyable" if report["flyable"] else "NOT flyable"
+    if "mission" in report:
+        verdict += f" (the mission, {report['mission']['waypoints']} waypoints)"
     kinds = sorted({v["limit"] for v in report["violations"]})
     e = report["errors"]
     return (

@@ -118,28 +118,56 @@ def l1_distance(profile: dict, speed: float) -> float:
     return g["l1_damping"] * g["l1_period_s"] * speed / math.pi
 
 
+class SplineGuide:
+    """Guidance along the plan's spline: the nearest point, searched forward from the last one,
+    and the L1 target ``l1`` further along the curve."""
+
+    def __init__(self, ref: ReferencePath, profile: dict, step_s: float):
+        self.ref = ref
+        self.length = ref.length
+        self.start = (*ref.points[0], ref.heading[0], ref.gamma[0])
+        cruise = profile["cruise_speed_mps"]
+        self.ahead = 4 * cruise * step_s + 4 * l1_distance(profile, cruise)
+        self.hint = 0
+
+    def __call__(self, st, l1: float):
+        """(s, cross-track + left, altitude wanted, path gamma, L1 target (x, y), at the goal)"""
+        ref = self.ref
+        self.hint, s, cross = ref.closest(st.x, st.y, self.hint, self.ahead)
+        tx, ty, _ = ref.at(s + math.sqrt(max(l1 * l1 - cross * cross, 0.0)))
+        done = s >= ref.length - 0.5
+        return s, cross, ref.points[self.hint, 2], ref.gamma[self.hint], (tx, ty), done
+
+
 def fly(
-    profile: dict, ref: ReferencePath, origin, clearance_at, progress=None, conditions=STILL_AIR
+    profile: dict,
+    guide,
+    origin,
+    clearance_at,
+    progress=None,
+    conditions=STILL_AIR,
 ) -> FlightLog:
-    """Fly ``ref`` from its start; ``clearance_at(x, y, z)`` gives height above terrain (m)."""
-    x0, y0, z0 = ref.points[0]
-    sim, ap = start_flight(
-        profile, origin, x0, y0, z0, ref.heading[0], ref.gamma[0], conditions, burn_fuel=True
-    )
+    """Fly ``guide`` (a :class:`SplineGuide`, a :class:`validator.mission.MissionGuide`, or a
+    :class:`ReferencePath` for the spline) from its start; ``clearance_at(x, y, z)`` gives the
+    height above terrain (m)."""
+    step_s = profile["dt_s"] * profile["guidance_every"]
+    if isinstance(guide, ReferencePath):
+        guide = SplineGuide(guide, profile, step_s)
+    x0, y0, z0, track0, gamma0 = guide.start
+    sim, ap = start_flight(profile, origin, x0, y0, z0, track0, gamma0, conditions, burn_fuel=True)
     meter = EnergyMeter(profile, sim)
     t0 = sim.read("simulation/sim-time-sec")
     gains = profile["gains"]
     cruise = profile["cruise_speed_mps"]
-    guard = EnvelopeGuard(profile, sim.dt * profile["guidance_every"])
+    step_s = sim.dt * profile["guidance_every"]
+    guard = EnvelopeGuard(profile, step_s)
     gamma_max = math.radians(gains["gamma_max_deg"])
-    expected = ref.length / cruise
+    expected = guide.length / cruise
     timeout = TIMEOUT_FACTOR * expected + TIMEOUT_EXTRA_S
     every, per = profile["control_every"], profile["guidance_every"] // profile["control_every"]
-    ahead = 4 * cruise * sim.dt * profile["guidance_every"] + 4 * l1_distance(profile, cruise)
     log = FlightLog(fuel_start_kg=meter.fuel_start_kg)
-    hint, next_progress = 0, PROGRESS_EVERY_S
+    next_progress = PROGRESS_EVERY_S
     stall = StallWatch(profile)
-    step_s = sim.dt * profile["guidance_every"]
     while True:
         st = sim.state()
         t = st.t - t0
@@ -147,11 +175,11 @@ def fly(
             log.end = "diverged"
             log.reason = f"the simulation diverged (a non-finite state) at t = {t:.1f} s"
             break
-        hint, s, cross = ref.closest(st.x, st.y, hint, ahead)
-        zr = ref.points[hint, 2]
-        gamma_ref = ref.gamma[hint]
+        v = max(st.ground_speed, 1.0)
+        l1 = l1_distance(profile, v)
+        s, cross, zr, gamma_ref, target, done = guide(st, l1)
         clearance = clearance_at(st.x, st.y, st.z)
-        bank_raw = _l1_bank(st, ref, s, cross, profile)
+        bank_raw = _l1_bank(st, target, v, l1)
         ap.bank_cmd = bank_raw
         climb = gamma_ref + math.asin(
             max(-1.0, min(1.0, gains["altitude_k"] * (zr - st.z) / cruise))
@@ -181,7 +209,7 @@ def fly(
                 meter.used,
             )
         )
-        if s >= ref.length - 0.5:
+        if done:
             log.end = "goal"
             break
         if clearance < 0:
@@ -200,7 +228,7 @@ def fly(
             log.end = "timeout"
             log.reason = (
                 f"timed out at t = {t:.0f} s ({TIMEOUT_FACTOR:g} x the {expected:.0f} s cruise "
-                f"time + {TIMEOUT_EXTRA_S:g} s), {s:.0f} m of {ref.length:.0f} m along the path"
+                f"time + {TIMEOUT_EXTRA_S:g} s), {s:.0f} m of {guide.length:.0f} m along the path"
             )
             break
         if progress is not None and t >= next_progress:
@@ -266,14 +294,10 @@ class EnergyMeter:
         return self.used >= self.fuel_start_kg - 1e-6
 
 
-def _l1_bank(st, ref: ReferencePath, s: float, cross: float, profile: dict) -> float:
-    """Unclipped L1 bank command (rad, + right)."""
-    v = max(st.ground_speed, 1.0)
-    l1 = l1_distance(profile, v)
-    tx, ty, _ = ref.at(s + math.sqrt(max(l1 * l1 - cross * cross, 0.0)))
-    dx, dy = tx - st.x, ty - st.y
+def _l1_bank(st, target, v: float, l1: float) -> float:
+    """Unclipped L1 bank command (rad, + right) towards ``target`` (x, y)."""
+    dx, dy = target[0] - st.x, target[1] - st.y
     # eta: from the velocity to the line of sight, positive when the target is to the right
-    eta = math.atan2(st.vx * dy - st.vy * dx, st.vx * dx + st.vy * dy)
-    eta = -eta
+    eta = -math.atan2(st.vx * dy - st.vy * dx, st.vx * dx + st.vy * dy)
     eta = max(-math.pi / 2, min(math.pi / 2, eta))
     return math.atan(2 * v * v * math.sin(eta) / (l1 * G))

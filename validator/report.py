@@ -85,11 +85,17 @@ def tracking_tolerance(profile: dict, acceptance_radius_m: float = 0.0) -> dict[
 
 
 def build_report(
-    profile, scenario, ref: ReferencePath, log: FlightLog, origin_alt: float, conditions
+    profile,
+    scenario,
+    ref: ReferencePath,
+    log: FlightLog,
+    origin_alt: float,
+    conditions,
+    acceptance_radius_m: float = 0.0,
 ) -> dict:
     d = log.array()
     unit = scenario.metres_per_unit
-    tol = tracking_tolerance(profile)
+    tol = tracking_tolerance(profile, acceptance_radius_m)
     found = _path_demands(profile, ref, d, origin_alt, unit)
     found += _tracking(d, ref, tol, unit)
     found += _clearance(d, scenario, unit)

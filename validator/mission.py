@@ -1,0 +1,143 @@
+"""Flying an exported mission file as an autopilot flies it (``uavplan validate --mission FILE``).
+
+The file (``.waypoints`` or ``.plan``, read by :func:`planner.mavlink.read_mission_file`) is put
+back into the plan's local frame with the exporter's own projection
+(:class:`planner.geo.GeoFrame` of the plan's scenario at ``--origin``), its altitudes read as the
+autopilot reads them: ``MAV_FRAME_GLOBAL`` above mean sea level, ``MAV_FRAME_GLOBAL_RELATIVE_ALT``
+above home (item 0).  Then, as ArduPlane does:
+
+- **Takeoff**: JSBSim's ground is not the scenario's terrain, so no ground roll is flown; the
+  aircraft starts where the takeoff ends, at the takeoff's altitude above home, trimmed, heading
+  for the first waypoint.
+- **Legs**: straight from one waypoint to the next, L1 guidance on the leg's line (the target
+  ``L1`` ahead of the nearest point of the line, which runs on past the waypoint), the altitude
+  wanted sloping along the leg from one waypoint's altitude to the next.
+- **Acceptance**: the next leg begins when the aircraft comes within the waypoint's acceptance
+  radius (param2; 0 means the autopilot's default, taken as the exporter's 50 m), or passes the
+  line through the waypoint square to the leg, whichever comes first.
+- **End**: the mission is done at its last position item (the goal; a loiter or land item sits
+  there too).  The end action itself (loitering, returning, landing) is named in the report but
+  not flown: the plan ends at the goal, and so does its judgement.
+
+The report is the spline's (:func:`validator.report.build_report`): the path's demands are read
+from the plan's spline, which the legs follow within the exporter's tolerance; the tracking
+errors are against the legs, with the acceptance radius added to the cross-track tolerance; and
+the report's ``mission`` says what was flown.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from planner.errors import UserError
+from planner.geo import GeoFrame
+from planner.mission import (
+    DEFAULT_ACCEPTANCE_RADIUS_M,
+    MAV_CMD_NAV_LAND,
+    MAV_CMD_NAV_LOITER_UNLIM,
+    MAV_CMD_NAV_RETURN_TO_LAUNCH,
+    MAV_CMD_NAV_TAKEOFF,
+    MAV_CMD_NAV_WAYPOINT,
+    MAV_FRAME_GLOBAL,
+    MAV_FRAME_GLOBAL_RELATIVE_ALT,
+)
+
+END_ACTIONS = {
+    MAV_CMD_NAV_LOITER_UNLIM: "loiter",
+    MAV_CMD_NAV_RETURN_TO_LAUNCH: "rtl",
+    MAV_CMD_NAV_LAND: "land",
+}
+
+
+class MissionGuide:
+    """Leg-by-leg guidance through ``points`` (N, 3) local metres; ``radii`` (N,) the acceptance
+    radius of each point."""
+
+    def __init__(self, points: np.ndarray, radii: np.ndarray):
+        self.points = np.asarray(points, dtype=float)
+        self.radii = np.asarray(radii, dtype=float)
+        legs = np.diff(self.points, axis=0)
+        self.leg_len = np.maximum(np.hypot(legs[:, 0], legs[:, 1]), 1e-9)
+        self.s0 = np.r_[0.0, np.cumsum(self.leg_len)]
+        self.length = float(self.s0[-1])
+        heading = math.atan2(legs[0, 0], legs[0, 1])
+        self.start = (*self.points[0], heading, math.atan2(legs[0, 2], self.leg_len[0]))
+        self.leg = 0
+
+    def __call__(self, st, l1: float):
+        """(s, cross-track + left, altitude wanted, leg gamma, L1 target (x, y), mission done)"""
+        last = len(self.points) - 1
+        while True:
+            a, b = self.points[self.leg], self.points[self.leg + 1]
+            length = self.leg_len[self.leg]
+            ux, uy = (b[0] - a[0]) / length, (b[1] - a[1]) / length
+            rx, ry = st.x - a[0], st.y - a[1]
+            along = rx * ux + ry * uy
+            reached = math.hypot(st.x - b[0], st.y - b[1]) <= self.radii[self.leg + 1]
+            if not (reached or along >= length):
+                break
+            if self.leg + 1 == last:
+                return self._reading(a, b, along, ux, uy, rx, ry, l1, done=True)
+            self.leg += 1
+        return self._reading(a, b, along, ux, uy, rx, ry, l1, done=False)
+
+    def _reading(self, a, b, along, ux, uy, rx, ry, l1, done):
+        length = self.leg_len[self.leg]
+        cross = ux * ry - uy * rx
+        reach = along + math.sqrt(max(l1 * l1 - cross * cross, 0.0))
+        target = (a[0] + ux * reach, a[1] + uy * reach)
+        f = min(max(along / length, 0.0), 1.0)
+        z = a[2] + f * (b[2] - a[2])
+        gamma = math.atan2(b[2] - a[2], length)
+        s = self.s0[self.leg] + min(max(along, 0.0), length)
+        return s, cross, z, gamma, target, done
+
+
+def mission_route(items, plan, origin) -> tuple[np.ndarray, np.ndarray, dict]:
+    """The positions the autopilot flies through (takeoff point first, local metres), their
+    acceptance radii, and what the report says of the mission."""
+    if not items or items[0].frame != MAV_FRAME_GLOBAL:
+        raise UserError("mission: item 0 must be home in MAV_FRAME_GLOBAL (metres above MSL)")
+    home = items[0]
+    frame = GeoFrame.for_scenario(origin, plan.scenario)
+    rows, radii, end = [], [], "none"
+    for k, item in enumerate(items[1:], start=1):
+        if item.command in (MAV_CMD_NAV_TAKEOFF, MAV_CMD_NAV_WAYPOINT, MAV_CMD_NAV_LOITER_UNLIM):
+            rows.append((item.lat, item.lon, _altitude_msl(item, home, k)))
+            radius = item.params[1] if item.command == MAV_CMD_NAV_WAYPOINT else 0.0
+            radii.append(radius if radius > 0 else DEFAULT_ACCEPTANCE_RADIUS_M)
+        if item.command in END_ACTIONS:
+            end = END_ACTIONS[item.command]
+    if not items[1:] or items[1].command != MAV_CMD_NAV_TAKEOFF:
+        raise UserError("mission: item 1 must be the takeoff (MAV_CMD_NAV_TAKEOFF)")
+    if len(rows) < 2:
+        raise UserError("mission: it has no waypoint after the takeoff")
+    lat, lon, alt = np.array(rows, dtype=float).T
+    x, y = frame.to_local(lat, lon)
+    points = np.column_stack([x, y, alt - origin.alt])
+    keep = np.r_[True, np.hypot(*np.diff(points[:, :2], axis=0).T) > 0.5]  # a loiter at the goal
+    about = {
+        "flown": "the mission file's items, leg by leg",
+        "waypoints": int(keep.sum()) - 1,
+        "acceptance_radius_m": float(max(radii[1:])),
+        "end_action": end,
+        "end_action_flown": False,
+    }
+    return points[keep], np.asarray(radii)[keep], about
+
+
+def _altitude_msl(item, home, k: int) -> float:
+    if item.frame == MAV_FRAME_GLOBAL:
+        return item.alt
+    if item.frame == MAV_FRAME_GLOBAL_RELATIVE_ALT:
+        return home.alt + item.alt
+    raise UserError(f"mission: item {k} has frame {item.frame}; expected 0 or 3")
+
+
+def load_mission(path: str | Path):
+    from planner.mavlink import read_mission_file
+
+    return read_mission_file(path)["mission"]
