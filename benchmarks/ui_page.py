@@ -67,7 +67,9 @@ def chrome(profile: str) -> webdriver.Chrome:
 
 
 def draw_ms(driver, repeat: int) -> list[float]:
-    script = "const t = performance.now(); drawMap(); drawProfile(); return performance.now() - t;"
+    script = (
+        "const t = performance.now(); window.uavplanPage.redraw(); return performance.now() - t;"
+    )
     return [driver.execute_script(script) for _ in range(repeat)]
 
 
@@ -97,6 +99,8 @@ def main() -> None:
                 driver.find_element(By.ID, "plan-btn").click()
                 wait.until(lambda d: d.execute_script("return !!window.uavplan.plan"))
                 trip = 1000 * (time.perf_counter() - t0)
+                note = (By.ID, "waypoints-note")  # the mission read back: all drawn, then time
+                wait.until(lambda d, n=note: "items, origin" in d.find_element(*n).text)
                 ms = draw_ms(driver, args.repeat)
                 print(
                     f"{name}: plan job round trip ({args.max_fe} FEs, poll 250 ms) {trip:.0f} ms; "

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import copy
 import json
+import re
 from pathlib import Path
 
 import httpx
@@ -19,6 +20,7 @@ from planner.plandoc import parse_plan
 from planner.scenario import parse_scenario
 from tests.service.service_live import API_KEY, running_server
 
+STATIC = Path(__file__).resolve().parents[2] / "service" / "static"
 CHROMIUM = Path("/usr/bin/chromium")
 CHROMEDRIVER = Path("/usr/bin/chromedriver")
 WAIT_S = 90
@@ -78,6 +80,9 @@ def page(chrome, server):
     """The mission view, freshly loaded, with the shipped scenario list in and one drawn."""
     chrome.set_window_size(1500, 1300)
     chrome.get(server.url + "/")
+    chrome.get_log("browser")  # what an earlier test left in the log is not this test's
+    js(chrome, "localStorage.clear(); sessionStorage.clear();")  # no origin kept from a test before
+    chrome.get(server.url + "/")
     wait(chrome, lambda d: js(d, "return window.uavplan.scenario && window.uavplan.scenario.name"))
     yield chrome
     errors = [e for e in chrome.get_log("browser") if e["level"] == "SEVERE"]
@@ -120,11 +125,26 @@ def polyline_points(driver, element_id) -> list[tuple[float, float]]:
 
 
 def full_screenshot(driver, path: Path) -> Path:
-    """The whole page, not just the window: the viewport is stretched to the page's height."""
-    height = js(driver, "return document.documentElement.scrollHeight")
-    metrics = {"width": 1500, "height": height, "deviceScaleFactor": 1, "mobile": False}
-    driver.execute_cdp_cmd("Emulation.setDeviceMetricsOverride", metrics)
+    """The whole page, not just the window: the viewport is stretched to the height of the page
+    and of its two columns (on wide screens they scroll on their own)."""
+    script = (
+        "const h = document.querySelector('header').offsetHeight + 20;"
+        "return [window.innerWidth, Math.max(document.documentElement.scrollHeight,"
+        " ...['controls', 'views'].map((id) => document.getElementById(id).scrollHeight + h))];"
+    )
+    width, height = js(driver, script)
     try:
+        for _ in range(3):  # the map grows with the window: measure again until it all fits
+            metrics = {"width": width, "height": height, "deviceScaleFactor": 1, "mobile": False}
+            driver.execute_cdp_cmd("Emulation.setDeviceMetricsOverride", metrics)
+            js(
+                driver,
+                "return new Promise((done) => requestAnimationFrame(() => setTimeout(done, 50)))",
+            )
+            width, taller = js(driver, script)
+            if taller <= height:
+                break
+            height = taller
         driver.save_screenshot(str(path))
     finally:
         driver.execute_cdp_cmd("Emulation.clearDeviceMetricsOverride", {})
@@ -134,7 +154,7 @@ def full_screenshot(driver, path: Path) -> Path:
 def page_terrain(driver, xs, ys) -> list[float]:
     """The page's own terrain lookup (what its altitude profile draws) at the given points."""
     script = (
-        "const f = terrainLookup(window.uavplan.scenario);"
+        "const f = window.uavplanPage.terrainLookup(window.uavplan.scenario);"
         "return arguments[0].map((x, k) => f(x, arguments[1][k]));"
     )
     return js(driver, script, list(map(float, xs)), list(map(float, ys)))
@@ -150,8 +170,11 @@ def plan_in_page(driver, scenario: str, max_fe: int, seed: int = 1) -> dict:
         wait(driver, lambda d: js(d, "return window.uavplan.scenario.name") == scenario)
     type_into(driver, "seed", str(seed))
     type_into(driver, "max-fe", str(max_fe))
-    by_id(driver, "plan-btn").click()
-    wait(driver, lambda d: by_id(d, "cost").text or by_id(d, "plan-error").text)
+    by_id(driver, "plan-btn").click()  # "submitting…" at once, "done" when the new plan is in
+    wait(
+        driver,
+        lambda d: by_id(d, "plan-status").text.startswith("done") or by_id(d, "plan-error").text,
+    )
     assert by_id(driver, "plan-error").text == ""
     return js(driver, "return window.uavplan.plan")
 
@@ -162,12 +185,23 @@ def plan_in_page(driver, scenario: str, max_fe: int, seed: int = 1) -> dict:
 def test_page_and_static_files_are_served(server):
     page = httpx.get(server.url + "/")
     assert page.status_code == 200 and page.headers["content-type"].startswith("text/html")
-    assert '<script src="/static/app.js"' in page.text and "/static/style.css" in page.text
-    script = httpx.get(server.url + "/static/app.js")
-    assert script.status_code == 200 and "javascript" in script.headers["content-type"]
+    assert '<script type="module" src="/static/app.js"' in page.text
+    assert "/static/style.css" in page.text
+    modules = sorted(p.relative_to(STATIC).as_posix() for p in STATIC.rglob("*.js"))
+    assert "app.js" in modules and len(modules) >= 7, modules
+    sources = page.text
+    for name in modules:
+        script = httpx.get(f"{server.url}/static/{name}")
+        assert script.status_code == 200 and "javascript" in script.headers["content-type"], name
+        assert len(script.text.splitlines()) <= 320, f"{name}: small enough to read at once"
+        imports = re.findall(r'from "([^"]+)"', script.text)
+        assert all(i.startswith("./") and i.endswith(".js") for i in imports), (name, imports)
+        sources += script.text
+        if name != "app.js":  # fetched with the page, not one import level after another
+            assert f'<link rel="modulepreload" href="/static/{name}" />' in page.text, name
     assert "css" in httpx.get(server.url + "/static/style.css").headers["content-type"]
-    style = httpx.get(server.url + "/static/style.css").text
-    sources = (page.text + script.text + style).replace("http://www.w3.org/2000/svg", "")  # a name
+    sources += httpx.get(server.url + "/static/style.css").text
+    sources = sources.replace("http://www.w3.org/2000/svg", "")  # a name, not a download
     assert not any(mark in sources for mark in ("http://", "https://", "//cdn", "@import")), (
         "the page must load nothing from outside the server"
     )
@@ -224,15 +258,16 @@ def test_plan_draws_map_profile_cost_and_exports(page, server, tmp_path, downloa
     by_id(page, "export-btn").click()
     wait(page, lambda d: "saved" in by_id(d, "export-status").text or by_id(d, "export-error").text)
     assert by_id(page, "export-error").text == ""
-    assert "paper-table3.waypoints" in by_id(page, "export-status").text
-    mission = downloads / "paper-table3.waypoints"
+    name = "paper-table3-gbso-cr-seed3"  # the algorithm and the seed in the name
+    assert f"{name}.waypoints" in by_id(page, "export-status").text
+    mission = downloads / f"{name}.waypoints"
     wait(page, lambda _: mission.exists() and mission.stat().st_size > 0, timeout=20)
     loader = mavwp.MAVWPLoader()
     assert loader.load(str(mission)) > 2  # home, takeoff, waypoints
     home = loader.wp(0)  # at the start, placed about the origin typed into the page
     metres = 1000.0 * scenario["start"]["x"], 1000.0 * scenario["start"]["y"]
-    frame = GeoFrame.for_scenario(Origin(47.0, 8.0, 0.0), parse_scenario(scenario))
-    expected = frame.to_geodetic(*metres)
+    frame = GeoFrame.for_scenario(Origin(47.0, 8.0, 400.0), parse_scenario(scenario))
+    expected = frame.to_geodetic(*metres)  # about the page's default origin
     assert (home.x, home.y) == pytest.approx(expected, abs=1e-5)
 
     by_id(page, "download-plan").click()
@@ -242,7 +277,7 @@ def test_plan_draws_map_profile_cost_and_exports(page, server, tmp_path, downloa
 
     choose(page, "export-format", "plan")
     by_id(page, "export-btn").click()
-    qgc = downloads / "paper-table3.plan"
+    qgc = downloads / f"{name}.plan"
     wait(page, lambda _: qgc.exists() and qgc.stat().st_size > 0, timeout=20)
     qgc_plan = json.loads(qgc.read_text())
     assert qgc_plan["fileType"] == "Plan" and qgc_plan["mission"]["items"]
@@ -336,8 +371,8 @@ def test_progress_is_shown_and_cancel_stops_the_plan(page):
     assert by_id(page, "plan-progress").is_displayed()
     assert by_id(page, "plan-btn").get_attribute("disabled") is not None
     by_id(page, "plan-cancel").click()
-    message = wait(page, lambda d: by_id(d, "plan-error").text)
-    assert "cancelled" in message
+    wait(page, lambda d: "cancelled" in by_id(d, "plan-status").text)
+    assert by_id(page, "plan-error").text == "", "the user's own cancel is no error"
     assert by_id(page, "cost").text == "" and not by_id(page, "plan-progress").is_displayed()
     assert by_id(page, "plan-btn").get_attribute("disabled") is None
 
@@ -396,3 +431,418 @@ def test_api_key_field_is_sent_as_bearer(chrome, tmp_path):
         assert by_id(chrome, "api-key-error").text == ""
         plan = plan_in_page(chrome, "valley", max_fe=500)
         assert len(polyline_points(chrome, "path-line")) == len(plan["path"])
+
+
+# ------------------------------------------------------------------ issue 15: the planner's tool
+
+
+def shot(driver, tmp_path: Path, step: str) -> Path:
+    """A screenshot of the whole page for this step, into the test's temporary folder."""
+    path = full_screenshot(driver, tmp_path / f"{step}.png")
+    assert path.stat().st_size > 10_000
+    return path
+
+
+def load_file(driver, tmp_path: Path, name: str, document: dict | str) -> None:
+    path = tmp_path / name
+    path.write_text(document if isinstance(document, str) else json.dumps(document))
+    by_id(driver, "scenario-file").send_keys(str(path))
+
+
+def fly_in_page(driver, aircraft: str = "aerosonde") -> dict:
+    choose(driver, "aircraft", aircraft)
+    by_id(driver, "validate-btn").click()
+    wait(
+        driver, lambda d: js(d, "return !!window.uavplan.report") or by_id(d, "validate-error").text
+    )
+    assert by_id(driver, "validate-error").text == ""
+    return js(driver, "return window.uavplan.report")
+
+
+def rect(driver, element_id) -> dict:
+    return js(
+        driver, "return arguments[0].getBoundingClientRect().toJSON()", by_id(driver, element_id)
+    )
+
+
+def svg_rect(driver, element_id) -> tuple[float, float, float, float]:
+    """x0, y0, x1, y1 of an SVG <rect>, in its SVG's coordinates."""
+    r = by_id(driver, element_id)
+    x, y, w, h = (float(r.get_attribute(k)) for k in ("x", "y", "width", "height"))
+    return x, y, x + w, y + h
+
+
+def marker_centres(driver, selector) -> list[tuple[float, float]]:
+    script = (
+        "return [...document.querySelectorAll(arguments[0])].map((g) => {"
+        " const c = g.querySelector('circle, path'); const b = c.getBBox();"
+        " return [b.x + b.width / 2, b.y + b.height / 2]; });"
+    )
+    return [tuple(p) for p in js(driver, script, selector)]
+
+
+@pytest.mark.browser
+@needs_chromium
+def test_state_is_cleared_when_what_it_describes_changes(page, tmp_path):
+    load_file(page, tmp_path, "climb-plan.json", climbing_plan())
+    wait(page, lambda d: d.find_elements("id", "path-line"))
+    fly_in_page(page)
+    assert "flown:" in by_id(page, "validate-status").text and by_id(page, "report").text
+    shot(page, tmp_path, "1-flown")
+
+    choose(page, "scenario-select", "valley")  # another scenario: nothing of the flight stays
+    wait(page, lambda d: js(d, "return window.uavplan.scenario.name") == "valley")
+    for box in ("validate-status", "report", "export-status", "cost", "plan-status"):
+        assert by_id(page, box).text == "", box
+    assert (
+        not by_id(page, "result").is_displayed() and not by_id(page, "waypoints-box").is_displayed()
+    )
+    assert not page.find_elements("id", "track-line") and not page.find_elements("id", "path-line")
+    shot(page, tmp_path, "2-other-scenario")
+
+    plan_in_page(page, "valley", max_fe=1000)
+    by_id(page, "download-plan").click()
+    assert "saved" in by_id(page, "export-status").text
+    plan_in_page(page, "valley", max_fe=1000, seed=2)  # a new plan: the old file's note goes
+    assert by_id(page, "export-status").text == ""
+
+    type_into(page, "seed", "-1")
+    by_id(page, "plan-btn").click()
+    assert "seed" in wait(page, lambda d: by_id(d, "seed-error").text)
+    assert "invalid" in by_id(page, "seed").get_attribute("class")
+    shot(page, tmp_path, "3-seed-error")
+    type_into(page, "seed", "4")  # fixed: the message about "-1" goes at once
+    assert by_id(page, "seed-error").text == ""
+    assert "invalid" not in by_id(page, "seed").get_attribute("class")
+
+    load_file(page, tmp_path, "broken.json", '{"name": "broken", ')
+    wait(page, lambda d: "not JSON" in by_id(d, "scenario-error").text)
+    assert js(page, "return window.uavplan.scenario") is None
+    assert by_id(page, "map-caption").text == "" and not page.find_elements("id", "terrain-image")
+    assert not page.find_elements("id", "path-line") and not by_id(page, "result").is_displayed()
+    shot(page, tmp_path, "4-not-json")
+    by_id(page, "plan-btn").click()
+    assert "pick a shipped scenario" in by_id(page, "scenario-error").text
+
+    scenario = grid_scenario()
+    del scenario["goal"]
+    load_file(page, tmp_path, "no-goal.json", scenario)
+    message = wait(page, lambda d: by_id(d, "scenario-error").text)
+    assert '"goal"' in message and "undefined" not in message and "reading" not in message
+    shot(page, tmp_path, "5-no-goal")
+
+
+def forced_export(driver, downloads: Path, name: str) -> Path:
+    by_id(driver, "export-force").click()
+    wait(
+        driver, lambda d: "saved" in by_id(d, "export-status").text or by_id(d, "export-error").text
+    )
+    assert by_id(driver, "export-error").text == ""
+    path = downloads / name
+    wait(driver, lambda _: path.exists() and path.stat().st_size > 0, timeout=20)
+    return path
+
+
+@pytest.mark.browser
+@needs_chromium
+def test_an_infeasible_or_unflyable_plan_is_not_exported_without_a_warning(
+    page, tmp_path, downloads
+):
+    plan = climbing_plan()
+    assert not plan["feasible"]
+    plan["scenario"]["name"] = "climb-warning"
+    load_file(page, tmp_path, "climb-plan.json", plan)
+    wait(page, lambda d: d.find_elements("id", "path-line"))
+    by_id(page, "export-btn").click()
+    warning = wait(
+        page, lambda d: by_id(d, "export-warning").is_displayed() and by_id(d, "export-warning")
+    )
+    assert "infeasible" in warning.text and "climb" in warning.text
+    assert by_id(page, "export-status").text == ""
+    name = f"climb-warning-{plan['algorithm']}-seed{plan['seed']}.waypoints"
+    assert not (downloads / name).exists(), "nothing is saved before the user agrees"
+    shot(page, tmp_path, "1-warning")
+    by_id(page, "export-keep").click()
+    assert not by_id(page, "export-warning").is_displayed() and not (downloads / name).exists()
+
+    report = fly_in_page(page)
+    assert not report["flyable"]
+    by_id(page, "export-btn").click()
+    warning = wait(
+        page, lambda d: by_id(d, "export-warning").is_displayed() and by_id(d, "export-warning")
+    )
+    assert "not flyable" in warning.text and "aerosonde" in warning.text
+    shot(page, tmp_path, "2-warning-after-flight")
+    mission = forced_export(page, downloads, name)
+    assert "despite the warning" in by_id(page, "export-status").text
+    assert mavwp.MAVWPLoader().load(str(mission)) > 2
+    shot(page, tmp_path, "3-forced")
+
+
+@pytest.mark.browser
+@needs_chromium
+@pytest.mark.parametrize("size", [(600, 900), (1024, 700)])
+def test_layout_on_narrow_and_medium_screens(page, tmp_path, size):
+    page.set_window_size(*size)
+    width = js(page, "return window.innerWidth")
+    wait(
+        page,
+        lambda d: (
+            abs(
+                js(d, "return document.getElementById('map').viewBox.baseVal.width")
+                - rect(d, "map")["width"]
+            )
+            < 2
+        ),
+    )
+    plan_in_page(page, "paper-table3", max_fe=500)
+    assert js(page, "return document.documentElement.scrollWidth") <= width, "no sideways scroll"
+    map_box = rect(page, "map")
+    # drawn at its size on screen: 11 px text stays 11 px
+    assert js(page, "return document.getElementById('map').viewBox.baseVal.width") == pytest.approx(
+        map_box["width"], abs=2
+    )
+    font = js(page, "return getComputedStyle(document.querySelector('#map .axis text')).fontSize")
+    assert font == "11px"
+    if width < 900:
+        assert map_box["width"] >= 0.85 * width
+        assert map_box["top"] < rect(page, "controls")["top"], "the map first, the controls below"
+    else:
+        controls, views = rect(page, "controls"), rect(page, "views")
+        assert controls["right"] <= views["left"] and map_box["width"] >= 0.55 * width
+        assert map_box["bottom"] <= js(page, "return window.innerHeight"), "the whole map in sight"
+        js(page, "const c = document.getElementById('controls'); c.scrollTop = c.scrollHeight;")
+        assert js(page, "return document.getElementById('controls').scrollTop") > 0
+        assert rect(page, "map")["top"] == pytest.approx(map_box["top"], abs=1), (
+            "reading the results does not scroll the map away"
+        )
+    page.save_screenshot(str(tmp_path / f"layout-{size[0]}x{size[1]}.png"))
+    shot(page, tmp_path, f"layout-{size[0]}x{size[1]}-full")
+
+
+@pytest.mark.browser
+@needs_chromium
+def test_waypoint_list_is_the_exported_mission(page, server, tmp_path, downloads):
+    from planner.mavlink import read_mission_file
+
+    plan = plan_in_page(page, "valley", max_fe=1500, seed=5)
+    type_into(page, "origin-alt", "612.5")
+    by_id(page, "seed").click()  # leaving the field commits it: the list is read again
+    wait(page, lambda d: "612.5 m" in by_id(d, "waypoints-note").text)
+    rows = js(
+        page,
+        "return [...document.querySelectorAll('#waypoints tbody tr')]"
+        ".map((tr) => [...tr.cells].map((td) => td.textContent));",
+    )
+    head = [th.text for th in page.find_elements("css selector", "#waypoints thead th")]
+    assert head == ["seq", "command", "lat °", "lon °", "alt m", "frame"]
+    shot(page, tmp_path, "1-waypoints")
+
+    choose(page, "export-format", "plan")
+    by_id(page, "export-btn").click()
+    path = downloads / "valley-gbso-cr-seed5.plan"
+    if plan["feasible"]:
+        wait(page, lambda _: path.exists() and path.stat().st_size > 0, timeout=20)
+    else:  # the warning first
+        forced_export(page, downloads, path.name)
+    items = read_mission_file(path)["mission"]  # home first, then the items, as uploaded
+    assert len(rows) == len(items) > 3
+    for k, (cells, item) in enumerate(zip(rows, items, strict=True)):
+        seq, command, lat, lon, alt, frame = cells
+        assert int(seq) == k
+        assert float(lat) == pytest.approx(item.lat, abs=1e-7) and float(lon) == pytest.approx(
+            item.lon, abs=1e-7
+        )
+        assert float(alt) == pytest.approx(item.alt, abs=0.05)
+        if k:
+            assert command.endswith(f"({item.command})") and f"frame {item.frame}" not in frame
+    assert (
+        rows[0][4] == "612.5" or float(rows[0][4]) > 612.5
+    )  # home on the ground, above the origin
+    assert rows[1][1].startswith("TAKEOFF") and rows[2][1].startswith("WAYPOINT")
+    assert rows[2][5].startswith("GLOBAL_RELATIVE_ALT")
+
+
+@pytest.mark.browser
+@needs_chromium
+def test_flown_track_and_its_violations_stay_inside_the_frames(page, tmp_path):
+    plan = climbing_plan()
+    load_file(page, tmp_path, "climb-plan.json", plan)
+    wait(page, lambda d: d.find_elements("id", "path-line"))
+    report = fly_in_page(page)
+    assert report["violations"]
+    shot(page, tmp_path, "1-flown")
+    x0, y0, x1, y1 = svg_rect(page, "profile-frame")
+    track = polyline_points(page, "profile-track")
+    assert len(track) == len(report["track"])
+    assert all(x0 - 0.5 <= x <= x1 + 0.5 and y0 - 0.5 <= y <= y1 + 0.5 for x, y in track)
+    # placed along the planned path: the flight starts at its start and ends near its end
+    assert track[0][0] == pytest.approx(x0, abs=0.03 * (x1 - x0))
+    assert track[-1][0] > x0 + 0.9 * (x1 - x0)
+    mx0, my0, mx1, my1 = svg_rect(page, "map-frame")
+    on_map = polyline_points(page, "track-line")
+    assert all(mx0 <= x <= mx1 and my0 <= y <= my1 for x, y in on_map)
+    for view, (a, b, c, d) in (("map", (mx0, my0, mx1, my1)), ("profile", (x0, y0, x1, y1))):
+        centres = marker_centres(page, f"#{view} .violation-marker")
+        assert len(centres) == len(report["violations"])
+        assert all(a <= x <= c and b <= y <= d for x, y in centres), view
+    labels = [t.text for t in page.find_elements("css selector", "#map .violation-marker text")]
+    assert labels == [f"F{k + 1}" for k in range(len(report["violations"]))]
+    rows = page.find_elements("css selector", "#report tr.violated")
+    assert [r.find_elements("tag name", "td")[0].text for r in rows] == labels
+
+
+@pytest.mark.browser
+@needs_chromium
+def test_units_and_headers_are_shown(page, tmp_path):
+    plan = plan_in_page(page, "valley", max_fe=1000)
+    unit = plan["scenario"]["unit"]
+    assert by_id(page, "cost-unit").text == unit
+    for table, head in (("terms", "term value unit"), ("constraints", "constraint excess unit")):
+        assert by_id(page, table).find_element("tag name", "thead").text.startswith(head)
+    units = {
+        r.find_elements("tag name", "td")[0].text: r.find_elements("tag name", "td")[2].text
+        for r in page.find_elements("css selector", "#constraints tbody tr")
+    }
+    assert units == {
+        "terrain": unit,
+        "curvature": f"1/{unit}",
+        "climb": "rad",
+        "no_fly": unit,
+        "sum λ": "mixed",
+    }
+    axes = by_id(page, "convergence").text
+    assert "function evaluations" in axes and f"best cost ({unit})" in axes
+    assert len(page.find_elements("css selector", "#convergence .axis line")) >= 5
+    load_file(page, tmp_path, "climb-plan.json", climbing_plan())
+    wait(page, lambda d: d.find_elements("id", "path-line"))
+    report = fly_in_page(page)
+    text = by_id(page, "report").text
+    head = [th.text for th in page.find_elements("css selector", "#report thead th")]
+    assert ["limit", "scenario allows", "path asks", "aircraft achieves"] == head[3:7]
+    assert "min turn radius (m)" in text and "max climb (°)" in text
+    climb = next(v for v in report["violations"] if v["limit"] == "climb")
+    assert (
+        re.search(rf"asked {climb['asked']:.4g} °, achieved [-0-9.e]+ °", text)
+        or "climb asked" in text
+    )
+    assert " m/s" in text or " °" in text
+    if report["duration_s"] >= 60:
+        assert " min " in text and f"{report['duration_s']:.0f} s" not in text
+    shot(page, tmp_path, "units")
+
+
+@pytest.mark.browser
+@needs_chromium
+def test_zoom_pan_and_a_cursor_shared_by_map_and_profile(page, tmp_path):
+    from selenium.webdriver.common.action_chains import ActionChains
+
+    plan = plan_in_page(page, "valley", max_fe=1000)
+    before = polyline_points(page, "path-line")
+    by_id(page, "zoom-in").click()
+    after = polyline_points(page, "path-line")
+    spread = lambda pts: max(p[0] for p in pts) - min(p[0] for p in pts)  # noqa: E731
+    assert spread(after) == pytest.approx(1.5 * spread(before), rel=0.02)
+    shot(page, tmp_path, "1-zoomed")
+    mx0, my0, mx1, my1 = svg_rect(page, "map-frame")
+    svg = by_id(page, "map")
+    box = rect(page, "map")
+    scale = box["width"] / js(page, "return arguments[0].viewBox.baseVal.width", svg)
+    to_screen = lambda x, y: (x * scale - box["width"] / 2, y * scale - box["height"] / 2)  # noqa: E731
+    ActionChains(page).move_to_element_with_offset(
+        svg, *map(int, to_screen((mx0 + mx1) / 2, (my0 + my1) / 2))
+    ).click_and_hold().move_by_offset(60, 0).release().perform()
+    moved = polyline_points(page, "path-line")
+    assert moved[0][0] - after[0][0] == pytest.approx(60 / scale, abs=3), "dragging pans the map"
+    by_id(page, "zoom-reset").click()
+    assert np.ravel(polyline_points(page, "path-line")) == pytest.approx(np.ravel(before), abs=0.2)
+
+    k = len(plan["path"]) // 3
+    x, y = polyline_points(page, "path-line")[k]
+    ActionChains(page).move_to_element_with_offset(svg, *map(int, to_screen(x, y))).perform()
+    wait(page, lambda d: d.find_elements("id", "profile-cursor-dot"))
+    chosen = js(page, "return window.uavplan.cursor")
+    assert abs(chosen - k) <= 2
+    profile_x = float(by_id(page, "profile-cursor-dot").get_attribute("cx"))
+    assert profile_x == pytest.approx(polyline_points(page, "profile-path")[chosen][0], abs=0.2)
+    readout = by_id(page, "cursor-readout").text
+    assert f"path sample {chosen}" in readout and "above the terrain" in readout
+    if js(page, "return window.uavplan.features.geodetic"):
+        wait(page, lambda d: "°" in by_id(d, "cursor-latlon").text)
+    assert page.find_elements("id", "origin-marker")
+    shot(page, tmp_path, "2-cursor")
+
+
+def located_plan() -> dict:
+    """The climbing plan with the agreed ``violations`` (h10) filled in by hand from its path:
+    the stretch of samples steeper than the scenario's climb limit, and ``route_stage``."""
+    plan = climbing_plan()
+    path = np.array(plan["path"])
+    step = np.diff(path, axis=0)
+    slope = np.degrees(np.arctan2(np.abs(step[:, 2]), np.hypot(step[:, 0], step[:, 1])))
+    steep = np.flatnonzero(slope > plan["scenario"]["uav"]["max_climb_deg"])
+    worst = int(steep[np.argmax(slope[steep])])
+    x, y, z = path[worst]
+    plan["violations"] = [
+        {
+            "constraint": "climb",
+            "i_start": int(steep[0]),
+            "i_end": int(steep[-1]) + 1,
+            "x": x,
+            "y": y,
+            "z": z,
+            "amount": float(np.radians(slope[worst] - 20)),
+        },
+    ]
+    line = [[0.0, 1500.0], [1500.0, 1200.0], [3000.0, 1500.0]]
+    other = [[0.0, 1500.0], [1500.0, 1900.0], [3000.0, 1500.0]]
+    plan["route_stage"] = {
+        "corridors": [line, other],
+        "chosen": 0,
+        "evaluations": 40,
+        "runtime_s": 0.01,
+    }
+    return plan
+
+
+@pytest.mark.browser
+@needs_chromium
+def test_where_the_plan_breaks_its_constraints_is_marked_on_map_and_profile(page, tmp_path):
+    plan = located_plan()
+    load_file(page, tmp_path, "located.json", plan)
+    wait(page, lambda d: d.find_elements("id", "path-line"))
+    v = plan["violations"][0]
+    for view in ("map", "profile"):
+        markers = page.find_elements("css selector", f"#{view} .plan-violation")
+        assert [m.text for m in markers] == ["P1"]
+    ((cx, cy),) = marker_centres(page, "#map .plan-violation")
+    px, py = polyline_points(page, "path-line")[
+        min(
+            range(len(plan["path"])),
+            key=lambda k: np.hypot(plan["path"][k][0] - v["x"], plan["path"][k][1] - v["y"]),
+        )
+    ]
+    assert (cx, cy) == pytest.approx((px, py), abs=1.0)
+    row = by_id(page, "plan-violations").find_element("css selector", "tbody tr").text
+    assert row.startswith("P1") and "climb" in row and "rad" in row
+    assert len(page.find_elements("css selector", "#corridors .corridor")) == 2
+    shot(page, tmp_path, "located")
+
+
+@pytest.mark.browser
+@needs_chromium
+def test_controls_follow_what_the_server_accepts(page, server):
+    spec = httpx.get(server.url + "/openapi.json").json()["components"]["schemas"]
+    formats = spec["ExportRequest"]["properties"]["format"]["enum"]
+    offered = [
+        o.get_attribute("value")
+        for o in by_id(page, "export-format").find_elements("tag name", "option")
+    ]
+    assert offered == formats
+    flight = spec["ValidateRequest"]["properties"]
+    assert by_id(page, "wind-row").get_attribute("hidden") is None or "wind_from_deg" not in flight
+    assert (by_id(page, "wind-row").get_attribute("hidden") is None) == ("wind_from_deg" in flight)
+    assert (by_id(page, "mission-field").get_attribute("hidden") is None) == ("mission" in flight)
+    assert (by_id(page, "turbulence-field").get_attribute("hidden") is None) == (
+        "turbulence" in flight
+    )
