@@ -95,6 +95,23 @@ def js(driver, script, *args):
     return driver.execute_script(script, *args)
 
 
+def settled(driver) -> None:
+    """Wait until the views stop being redrawn: the waypoint list read back (it makes the views
+    column taller, and a scroll bar narrows it), then the same size over two checks."""
+    wait(driver, lambda d: "reading" not in by_id(d, "waypoints-note").text)
+    script = (
+        "return new Promise((done) => setTimeout(() => requestAnimationFrame(() =>"
+        " requestAnimationFrame(() => done(document.getElementById('map').viewBox.baseVal.width"
+        " + ' ' + document.getElementById('profile').viewBox.baseVal.width))), 100))"
+    )
+    size = None
+    for _ in range(20):
+        now = js(driver, script)
+        if now == size:
+            return
+        size = now
+
+
 def wait(driver, condition, timeout=WAIT_S):
     from selenium.webdriver.support.ui import WebDriverWait
 
@@ -176,6 +193,7 @@ def plan_in_page(driver, scenario: str, max_fe: int, seed: int = 1) -> dict:
         lambda d: by_id(d, "plan-status").text.startswith("done") or by_id(d, "plan-error").text,
     )
     assert by_id(driver, "plan-error").text == ""
+    settled(driver)
     return js(driver, "return window.uavplan.plan")
 
 
@@ -245,6 +263,8 @@ def test_plan_draws_map_profile_cost_and_exports(page, server, tmp_path, downloa
     )
     assert len(set(path)) > samples // 2, "the path is drawn as a curve, not a point"
     assert len(polyline_points(page, "profile-path")) == samples
+    corridors = (plan.get("route_stage") or {}).get("corridors", [])
+    assert len(page.find_elements("css selector", "#corridors .corridor")) == len(corridors)
     xs, ys = np.array(plan["path"])[:, :2].T
     assert page_terrain(page, xs, ys) == pytest.approx(planner_terrain(scenario, xs, ys), abs=1e-12)
     assert len(polyline_points(page, "profile-clearance")) > samples
@@ -456,6 +476,7 @@ def fly_in_page(driver, aircraft: str = "aerosonde") -> dict:
         driver, lambda d: js(d, "return !!window.uavplan.report") or by_id(d, "validate-error").text
     )
     assert by_id(driver, "validate-error").text == ""
+    settled(driver)
     return js(driver, "return window.uavplan.report")
 
 
@@ -676,9 +697,11 @@ def test_flown_track_and_its_violations_stay_inside_the_frames(page, tmp_path):
     track = polyline_points(page, "profile-track")
     assert len(track) == len(report["track"])
     assert all(x0 - 0.5 <= x <= x1 + 0.5 and y0 - 0.5 <= y <= y1 + 0.5 for x, y in track)
-    # placed along the planned path: the flight starts at its start and ends near its end
-    assert track[0][0] == pytest.approx(x0, abs=0.03 * (x1 - x0))
-    assert track[-1][0] > x0 + 0.9 * (x1 - x0)
+    # at the distance along the planned path where it was flown: this path runs straight east
+    # from x = 0 (its length over ground is its x), so each sample sits at its own x
+    length = plan["path"][-1][0] - plan["path"][0][0]
+    expected = [x0 + (s[1] - plan["path"][0][0]) / length * (x1 - x0) for s in report["track"]]
+    assert [x for x, _ in track] == pytest.approx(expected, abs=1.0)
     mx0, my0, mx1, my1 = svg_rect(page, "map-frame")
     on_map = polyline_points(page, "track-line")
     assert all(mx0 <= x <= mx1 and my0 <= y <= my1 for x, y in on_map)
@@ -716,8 +739,16 @@ def test_units_and_headers_are_shown(page, tmp_path):
     assert len(page.find_elements("css selector", "#convergence .axis line")) >= 5
     load_file(page, tmp_path, "climb-plan.json", climbing_plan())
     wait(page, lambda d: d.find_elements("id", "path-line"))
+    windy = js(page, "return window.uavplan.features.wind")
+    if windy:  # the flight's inputs reach the service, and the report says what it flew in
+        type_into(page, "wind-from", "270")
+        type_into(page, "wind-speed", "6")
+        choose(page, "turbulence", "light")
     report = fly_in_page(page)
     text = by_id(page, "report").text
+    if windy:
+        assert report["conditions"]["wind_from_deg"] == 270
+        assert "wind from 270° at 6 m/s, turbulence light" in text
     head = [th.text for th in page.find_elements("css selector", "#report thead th")]
     assert ["limit", "scenario allows", "path asks", "aircraft achieves"] == head[3:7]
     assert "min turn radius (m)" in text and "max climb (°)" in text
