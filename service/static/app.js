@@ -249,6 +249,7 @@ async function plan() {
     seed: numberOrRaw("seed"),
     max_fe: numberOrRaw("max-fe"),
   };
+  if (state.features?.init.includes($("init").value)) body.init = $("init").value;
   busy("plan", true);
   $("plan-status").textContent = "submitting…";
   const started = performance.now();
@@ -277,6 +278,7 @@ async function loadFeatures() {
   state.features = await serverFeatures();
   offerFormats(state.features.exportFormats);
   offerFlightInputs(state.features);
+  $("init-field").hidden = !state.features.init.length;
 }
 
 function init() {

@@ -488,8 +488,9 @@ def rect(driver, element_id) -> dict:
 
 def svg_rect(driver, element_id) -> tuple[float, float, float, float]:
     """x0, y0, x1, y1 of an SVG <rect>, in its SVG's coordinates."""
-    r = by_id(driver, element_id)
-    x, y, w, h = (float(r.get_attribute(k)) for k in ("x", "y", "width", "height"))
+    script = "const r = document.getElementById(arguments[0]).getBBox();"
+    script += "return [r.x, r.y, r.width, r.height];"
+    x, y, w, h = js(driver, script, element_id)
     return x, y, x + w, y + h
 
 
@@ -877,3 +878,40 @@ def test_controls_follow_what_the_server_accepts(page, server):
     assert (by_id(page, "turbulence-field").get_attribute("hidden") is None) == (
         "turbulence" in flight
     )
+
+
+def distance_to_polyline(p, line) -> float:
+    a, b = np.array(line[:-1]), np.array(line[1:])
+    d = b - a
+    t = np.clip(((np.array(p) - a) * d).sum(1) / np.maximum((d * d).sum(1), 1e-12), 0, 1)
+    return float(np.hypot(*(a + t[:, None] * d - p).T).min())
+
+
+@pytest.mark.browser
+@needs_chromium
+def test_a_planned_infeasible_path_shows_where_it_breaks(page, tmp_path):
+    if not js(page, "return window.uavplan.features.init.includes('random')"):
+        pytest.skip("the service has no init option: short runs start from the route stage")
+    choose(page, "algorithm", "de")
+    choose(page, "init", "random")  # DE for 300 FEs from a random start ends infeasible
+    plan = plan_in_page(page, "paper-table3", max_fe=300)
+    if "violations" not in plan:
+        pytest.skip("the service's plan document has no violations yet (h10)")
+    assert not plan["feasible"] and plan["violations"]
+    n = len(plan["violations"])
+    path = polyline_points(page, "path-line")
+    for view in ("map", "profile"):
+        labels = [m.text for m in page.find_elements("css selector", f"#{view} .plan-violation")]
+        assert labels == [f"P{k + 1}" for k in range(n)], view
+    for centre in marker_centres(page, "#map .plan-violation"):
+        assert distance_to_polyline(centre, path) < 1.5, "each marker sits on the path"
+    rows = page.find_elements("css selector", "#plan-violations tbody tr")
+    assert [r.text.split()[:2] for r in rows] == [
+        [f"P{k + 1}", f"{v['constraint']}:"] for k, v in enumerate(plan["violations"])
+    ]
+    by_id(page, "export-btn").click()
+    warning = wait(
+        page, lambda d: by_id(d, "export-warning").is_displayed() and by_id(d, "export-warning")
+    )
+    assert f"P1–P{n} on the map" in warning.text
+    shot(page, tmp_path, "planned-infeasible")

@@ -80,6 +80,7 @@ export async function cancelJob(kind) {
  * control only when the service accepts it. */
 export async function serverFeatures() {
   const none = {
+    init: [],
     exportFormats: ["wpl", "plan"],
     force: false,
     geodetic: false,
@@ -91,6 +92,7 @@ export async function serverFeatures() {
     const schemas = doc.components?.schemas ?? {};
     const exp = schemas.ExportRequest?.properties ?? {};
     const val = schemas.ValidateRequest?.properties ?? {};
+    const plan = schemas.PlanRequest?.properties ?? {};
     const formats = exp.format?.enum ?? exp.format?.anyOf?.flatMap((a) => a.enum ?? []);
     return {
       exportFormats: formats?.length ? formats : none.exportFormats,
@@ -99,6 +101,7 @@ export async function serverFeatures() {
       wind: "wind_from_deg" in val && "wind_speed_ms" in val,
       turbulence: "turbulence" in val,
       mission: "mission" in val,
+      init: plan.init?.enum ?? [],
     };
   } catch {
     return none;
@@ -120,6 +123,7 @@ export const FIELDS = {
   plan: {
     scenario: SCENARIO,
     algorithm: { box: "algorithm-error", inputs: ["algorithm"] },
+    init: { box: "init-error", inputs: ["init"] },
     seed: { box: "seed-error", inputs: ["seed"] },
     max_fe: { box: "max-fe-error", inputs: ["max-fe"] },
     "": { box: "plan-error", inputs: [] },

@@ -26,8 +26,15 @@ export function showResult(plan) {
   const badge = $("feasible");
   badge.textContent = plan.feasible ? "feasible" : `infeasible: λ = ${fmt(plan.violation)}`;
   badge.className = `badge ${plan.feasible ? "good" : "bad"}`;
+  const stage = plan.route_stage;
+  const start =
+    plan.init === "routes" && stage
+      ? `, seeded from route ${stage.chosen + 1} of ${stage.corridors.length} (${stage.evaluations} FEs)`
+      : plan.init
+        ? `, ${plan.init} start`
+        : "";
   $("run-info").textContent =
-    `${plan.algorithm}, seed ${plan.seed}, ${plan.evaluations} FEs, ${fmt(plan.runtime_s, 3)} s of optimisation`;
+    `${plan.algorithm}, seed ${plan.seed}, ${plan.evaluations} FEs, ${fmt(plan.runtime_s, 3)} s of optimisation${start}`;
   const terms = Object.entries(plan.terms);
   const most = Math.max(...terms.map(([, v]) => v));
   fillTable(
