@@ -8,6 +8,7 @@ by segment, what the aircraft could not fly (DESIGN.md section 8).
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
@@ -70,10 +71,7 @@ def validate_plan(
     ref = ReferencePath(ctrl * unit)
     if ref.length < 1.0:
         raise UserError("plan: the path is shorter than a metre; nothing to fly")
-    terrain = scenario.terrain_map
-
-    def clearance_at(x, y, z):
-        return z - float(terrain.height(x / unit, y / unit)) * unit
+    clearance_at = _clearance_function(scenario.terrain_map, unit)
 
     guide, about = ref, None
     if mission is not None:
@@ -90,6 +88,21 @@ def validate_plan(
         profile, scenario, ref, log, origin.alt, conditions, about["acceptance_radius_m"]
     )
     return {**report, "mission": about}
+
+
+def _clearance_function(terrain, unit: float):
+    """``clearance_at(x, y, z)`` in metres: :meth:`planner.terrain.TerrainMap.height`'s cell
+    lookup, for one point in plain Python (called ten times a simulated second)."""
+    heights = terrain.heights.tolist()
+    ny, nx = len(heights), len(heights[0])
+    x0, y0, cell = terrain.x0, terrain.y0, terrain.cell
+
+    def clearance_at(x, y, z):
+        i = min(max(math.floor((x / unit - x0) / cell), 0), nx - 1)
+        j = min(max(math.floor((y / unit - y0) / cell), 0), ny - 1)
+        return z - heights[j][i] * unit
+
+    return clearance_at
 
 
 def check_plan(plan, origin: Origin = DEFAULT_ORIGIN) -> np.ndarray:

@@ -28,6 +28,7 @@ GROUND_BELOW_M = 2000.0
 G = 9.80665
 EARTH_RADIUS_M = 6371008.8  # mean: the height correction of the scale is 1e-4 at 600 m
 
+ANCHOR_M = 500.0  # see Sim._local
 MAX_OUTPUTS = 16  # output directives a model may declare (c172x has three)
 
 jsbsim.FGJSBBase().debug_lvl = 0  # no banner on stdout
@@ -93,6 +94,7 @@ class Sim:
         _no_output_files(self.fdm)
         self.fdm.set_dt(profile["dt_s"])
         self.dt = self.fdm.get_delta_t()
+        self._anchor = None
 
     # -- initial conditions ------------------------------------------------------------------
     def set_ic(self, x, y, z, heading_rad, gamma_rad, airspeed, alpha_deg=None):
@@ -112,12 +114,6 @@ class Sim:
         for name in ("ic/phi-deg", "ic/beta-deg", "ic/p-rad_sec", "ic/q-rad_sec", "ic/r-rad_sec"):
             f[name] = 0.0
 
-    def _scales(self, lat_deg: float, lon_deg: float, h_m: float) -> np.ndarray:
-        """Local metres per physical metre (east, north columns) at (lat, lon, h): the frame's
-        Jacobian on the ellipsoid, scaled down to the height flown."""
-        shrink = EARTH_RADIUS_M / (EARTH_RADIUS_M + h_m)
-        return self.frame.local_per_metre(lat_deg, lon_deg) * shrink
-
     # -- stepping and state ------------------------------------------------------------------
     def run(self, steps: int) -> bool:
         run = self.fdm.run
@@ -126,12 +122,38 @@ class Sim:
                 return False
         return True
 
+    def _local(self, lat: float, lon: float, h_m: float):
+        """(x, y) and the scale Jacobian at a position, by a linearisation about an anchor
+        re-projected whenever the aircraft is ``ANCHOR_M`` from it: the projection itself costs
+        two pyproj calls, ten times a second, a third of a long flight's time.  Over 500 m the
+        linearisation is off by about d^2 tan(lat) / 2R: 0.07 m at worst at latitude 60."""
+        a = self._anchor
+        if a is not None:
+            de = math.radians(lon - a[1]) * a[4]
+            dn = math.radians(lat - a[0]) * a[3]
+        if a is None or abs(de) > ANCHOR_M or abs(dn) > ANCHOR_M:
+            x, y = self.frame.to_local(lat, lon)
+            m, n = _radii(lat)
+            jac = self.frame.local_per_metre(lat, lon)
+            self._anchor = a = (
+                lat,
+                lon,
+                (float(x), float(y)),
+                m,
+                n * math.cos(math.radians(lat)),
+                jac,
+            )
+            de = dn = 0.0
+        jac = a[5] * (EARTH_RADIUS_M / (EARTH_RADIUS_M + h_m))
+        (exx, exy), (eyx, eyy) = a[5]
+        return a[2][0] + exx * de + exy * dn, a[2][1] + eyx * de + eyy * dn, jac
+
     def state(self) -> State:
         f = self.fdm
         lat, lon, h, vn, ve, vd, vt, phi, theta, psi, alpha, p, q, r = (f[k] for k in _READ)
-        x, y = self.frame.to_local(lat, lon)
         h_m = h * FT
-        (exx, exy), (eyx, eyy) = self._scales(lat, lon, h_m)
+        x, y, jac = self._local(lat, lon, h_m)
+        (exx, exy), (eyx, eyy) = jac
         ve, vn = ve * FT, vn * FT
         return State(
             f["simulation/sim-time-sec"],
@@ -175,6 +197,13 @@ class Sim:
 
     def read(self, name: str) -> float:
         return self.fdm[name]
+
+
+def _radii(lat_deg: float) -> tuple[float, float]:
+    """(meridional M, prime-vertical N) radii of curvature of WGS84, metres."""
+    a, e2 = 6378137.0, 6.69437999014e-3
+    w = math.sqrt(1.0 - e2 * math.sin(math.radians(lat_deg)) ** 2)
+    return a * (1 - e2) / w**3, a / w
 
 
 def _no_output_files(fdm) -> None:
