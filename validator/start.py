@@ -24,6 +24,7 @@ from validator.autopilot import Autopilot
 from validator.conditions import STILL_AIR
 from validator.sim import FT, Sim, quiet_stdout
 
+LB = 0.45359237
 SETTLE_S = 40.0
 SPIN_UP_S = 4.0
 
@@ -44,6 +45,8 @@ def start_flight(
     with quiet_stdout():
         sim = Sim(profile, origin)
         sim.fdm["propulsion/fuel_freeze"] = 1
+        if "fuel_kg" in profile:
+            _fill_tanks(sim, profile["fuel_kg"])
         if profile.get("trim", "jsbsim") == "jsbsim":
             throttle, elevator = _jsbsim_trim(sim, x, y, z, heading, gamma, speed)
             ap = Autopilot(profile, control_dt(sim), throttle, elevator)
@@ -54,6 +57,18 @@ def start_flight(
     sim.fdm["propulsion/fuel_freeze"] = 0 if burn_fuel else 1
     ap.gamma_cmd = gamma
     return sim, ap
+
+
+def _fill_tanks(sim: Sim, fuel_kg: float) -> None:
+    """Share ``fuel_kg`` (the profile's ``fuel_kg``, when the flight is not to start with the
+    model's own load) among the model's tanks in proportion to what they hold."""
+    nodes = sim.fdm.get_property_manager()
+    tanks = []
+    while nodes.hasNode(f"propulsion/tank[{len(tanks)}]/contents-lbs"):
+        tanks.append(sim.read(f"propulsion/tank[{len(tanks)}]/contents-lbs"))
+    total = sum(tanks) or 1.0
+    for k, held in enumerate(tanks):
+        sim.fdm[f"propulsion/tank[{k}]/contents-lbs"] = fuel_kg / LB * held / total
 
 
 def _into_the_wind(sim: Sim, conditions) -> None:

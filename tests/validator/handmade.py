@@ -84,3 +84,12 @@ def turn(radius: float, y0: float = 0.0):
     sc = _scenario(start, goal, N_FREE)
     sc["bounds"] = {"x": [-500.0, 4000.0], "y": [y0 - 500.0, y0 + 4000.0], "z": [0.0, 1500.0]}
     return hand_plan(sc, [*before, *arc, *after])
+
+
+def through_zones():
+    """Straight along x, through a radar circle of 300 m at x = 1500 and across the edge of a
+    no-fly zone of 500 m centred 300 m to the side at x = 3000 (200 m deep)."""
+    sc = _scenario([0, 0, Z0], [LENGTH, 0, Z0], N_FREE)
+    sc["radars"] = [{"x": 1500.0, "y": 0.0, "radius": 300.0}]
+    sc["no_fly_zones"] = [{"x": 3000.0, "y": 300.0, "radius": 500.0}]
+    return hand_plan(sc, _line())

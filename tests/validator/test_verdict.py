@@ -161,3 +161,47 @@ def test_a_plan_not_of_its_scenario_is_refused_in_one_line(edit, needle):
     with pytest.raises(UserError, match=needle.replace("[", r"\[").replace("]", r"\]")) as err:
         validate_plan(doc, AIRCRAFT)
     assert "\n" not in str(err.value)
+
+
+def test_too_little_fuel_for_the_reserve_is_fuel():
+    """3 kg: enough for the 80 s flight, not for 30 minutes more."""
+    plan = handmade.weave(30.0)
+    profile = load_profile(AIRCRAFT) | {"fuel_kg": 3.0}
+    report = _fly_profile(plan, profile)
+    (fuel,) = only(report, "fuel")
+    assert report["fuel"]["start_kg"] == pytest.approx(3.0, abs=0.01)
+    assert fuel["asked"] == report["fuel"]["reserve_kg"] > fuel["achieved"]
+    assert report["end"] == "goal" and not report["flyable"]
+
+
+def test_angle_of_attack_near_the_stall_is_stall():
+    """A profile whose stall angle lies just above its cruise angle of attack (about 1 deg)."""
+    profile = load_profile(AIRCRAFT) | {"stall_alpha_deg": 2.5}
+    report = _fly_profile(handmade.steady_climb(2.0), profile)
+    stalls = only(report, "stall")
+    assert stalls and all(v["asked"] == 0.5 and v["achieved"] > 0.5 for v in stalls)
+
+
+def test_track_through_a_no_fly_zone_and_a_radar_is_named():
+    plan = handmade.through_zones()
+    report = validate_plan(plan, AIRCRAFT)
+    (zone,) = only(report, "no_fly")
+    assert zone["zone"] == 0 and zone["achieved"] == pytest.approx(200, abs=10)
+    assert zone["x"] == pytest.approx(3000, abs=60)
+    # the radar's circle of 300 m spans 600 m of the straight track
+    assert report["exposure"]["radar"] == pytest.approx(600, abs=10)
+    assert report["exposure"]["artillery"] == 0.0
+
+
+def _fly_profile(plan, profile):
+    from planner.geo import DEFAULT_ORIGIN, GeoFrame
+    from validator import _clearance_function
+    from validator.conditions import STILL_AIR
+    from validator.flight import fly
+    from validator.report import build_report
+
+    sc = plan.scenario
+    ref = ReferencePath(np.asarray(plan.control_points))
+    clearance = _clearance_function(sc.terrain_map, 1.0)
+    log = fly(profile, ref, GeoFrame.for_scenario(DEFAULT_ORIGIN, sc), clearance)
+    return build_report(profile, sc, ref, log, 0.0, STILL_AIR)
