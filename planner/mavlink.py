@@ -29,6 +29,7 @@ os.environ["MAVLINK20"] = "1"  # before pymavlink: MISSION_ITEM_INT needs missio
 
 from pymavlink import mavutil, mavwp  # noqa: E402
 
+from planner.documents import read_json  # noqa: E402
 from planner.errors import UserError  # noqa: E402
 from planner.geo import Origin  # noqa: E402
 from planner.mission import (  # noqa: E402
@@ -40,9 +41,11 @@ from planner.mission import (  # noqa: E402
     MAV_CMD_NAV_RALLY_POINT,
     MAV_FRAME_GLOBAL,
     MAV_FRAME_GLOBAL_RELATIVE_ALT,
+    ExportRefused,
     Mission,
     MissionItem,
     build_mission,
+    check_exportable,
 )
 from planner.plandoc import PlanDocument, load_plan  # noqa: E402
 
@@ -53,6 +56,8 @@ mavlink = mavutil.mavlink
 FORMATS = {
     "wpl": ("text/plain; charset=utf-8", ".waypoints"),
     "plan": ("application/json", ".plan"),
+    "kml": ("application/vnd.google-earth.kml+xml", ".kml"),
+    "geojson": ("application/geo+json", ".geojson"),
 }
 DEFAULT_AIRCRAFT = "c172x"
 MAV_AUTOPILOT_ARDUPILOTMEGA = 3
@@ -77,14 +82,19 @@ def export_mission(
     max_items: int = DEFAULT_MAX_ITEMS,
     end: str = "loiter",
     aircraft: str | None = None,
+    report: dict | None = None,
+    force: bool = False,
 ) -> tuple[str, str, str]:
-    """(file content, media type, suggested file name) of ``plan`` as a ``wpl`` or ``plan`` file;
-    the options are those of :func:`planner.mission.build_mission`."""
+    """(file content, media type, suggested file name) of ``plan`` as a ``wpl``, ``plan``,
+    ``kml`` or ``geojson`` file; the options are those of :func:`planner.mission.build_mission`,
+    and ``report``/``force`` those of :func:`planner.mission.check_exportable`."""
     return export_with_mission(
         plan,
         origin,
         fmt,
         aircraft=aircraft,
+        report=report,
+        force=force,
         tolerance_m=tolerance_m,
         acceptance_radius_m=acceptance_radius_m,
         max_items=max_items,
@@ -98,14 +108,26 @@ def export_with_mission(
     fmt: str = "wpl",
     *,
     aircraft: str | None = None,
+    report: dict | None = None,
+    force: bool = False,
     **mission_options,
 ):
-    """As :func:`export_mission`, plus the :class:`Mission` (notes, waypoint count, deviation)."""
+    """As :func:`export_mission`, plus the :class:`Mission` (notes, waypoint count, deviation).
+    Raises :class:`planner.mission.ExportRefused` for a plan not to be flown, unless ``force``."""
+    from planner.geoexport import geojson_text, kml_text
+
     if fmt not in FORMATS:
         raise UserError(f"format: {fmt!r} is not one of {', '.join(FORMATS)}")
+    forced = check_exportable(plan, report, force)
     cruise = cruise_speed_mps(aircraft) if fmt == "plan" else None
     mission = build_mission(plan, origin, **mission_options)
-    content = wpl_text(mission) if fmt == "wpl" else qgc_plan_text(mission, cruise)
+    mission.notes[:0] = forced
+    if fmt == "wpl":
+        content = wpl_text(mission)
+    elif fmt == "plan":
+        content = qgc_plan_text(mission, cruise)
+    else:
+        content = (kml_text if fmt == "kml" else geojson_text)(plan, mission, origin)
     media_type, suffix = FORMATS[fmt]
     return content, media_type, _safe_name(plan.scenario.name) + suffix, mission
 
@@ -212,24 +234,33 @@ def write_atomically(path: str | Path, text: str) -> None:
 
 
 def export_command(args) -> int:
+    """Write the mission file; exit 1 (one line) when the plan is refused, 2 on bad input."""
     plan = load_plan(args.plan)
     origin = Origin.parse(args.origin)
-    content, _, _, mission = export_with_mission(
-        plan,
-        origin,
-        args.format,
-        tolerance_m=args.tolerance,
-        acceptance_radius_m=args.acceptance_radius,
-        max_items=args.max_items,
-        end=args.end,
-        aircraft=args.aircraft,
-    )
+    report = json.loads(read_json(args.report, "report")) if args.report else None
+    try:
+        content, _, _, mission = export_with_mission(
+            plan,
+            origin,
+            args.format,
+            tolerance_m=args.tolerance,
+            acceptance_radius_m=args.acceptance_radius,
+            max_items=args.max_items,
+            end=args.end,
+            aircraft=args.aircraft,
+            report=report,
+            force=args.force,
+        )
+    except ExportRefused as refused:
+        print(f"uavplan export: refused: {refused}", file=sys.stderr)
+        return 1
     for note in mission.notes:
         print(f"uavplan export: note: {note}", file=sys.stderr)
     print(
         f"uavplan export: {len(mission.items)} items ({mission.waypoints} waypoints), "
         f"{len(mission.fence)} fence circles, max deviation {mission.max_deviation_m:.1f} m "
-        f"(tolerance {mission.tolerance_m:.1f} m)",
+        f"(tolerance {mission.tolerance_m:.1f} m); home on the ground under the start at "
+        f"{mission.home.alt:.1f} m above MSL: arm there",
         file=sys.stderr,
     )
     if args.out:

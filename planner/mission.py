@@ -41,6 +41,10 @@ relative frame is the one every ground station and autopilot handles alike (QGro
 whole mission shifts by the difference in ground height, so the vehicle must be armed at the
 planned home.
 
+Refusal.  :func:`export_refusal` says in one line why a plan should not be flown: it is
+infeasible, or the flyability report given with it says not flyable.  The exporters refuse such a
+plan (:class:`ExportRefused`) unless forced, and a forced export notes the reason.
+
 No-fly zones become exclusion circles (``MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION``, radius in metres).
 When the reduced mission would exceed ``max_items``, the tolerance is loosened until it fits, and
 ``Mission.notes`` says so; it also notes an infeasible plan.
@@ -81,6 +85,10 @@ TAKEOFF_MIN_PITCH_DEG = 15.0
 MAX_DENSE_SAMPLES = 100_000
 PATH_MISMATCH_LIMIT_M = 1.0
 MIN_TOLERANCE_M = 0.5
+
+
+class ExportRefused(UserError):
+    """The plan is well-formed but not safe to fly: the CLI exits 1, the service answers 409."""
 
 
 @dataclass(frozen=True)
@@ -134,16 +142,19 @@ class Mission:
 # -- the dense path -------------------------------------------------------------------------
 
 
-def spline_points_m(plan: PlanDocument, spacing_m: float) -> np.ndarray:
+def spline_points_m(
+    plan: PlanDocument, spacing_m: float, max_points: int = MAX_DENSE_SAMPLES
+) -> np.ndarray:
     """The plan's B-spline in local metres, sampled uniformly in its parameter at most
-    ``spacing_m`` apart; first point = start, last = goal."""
+    ``spacing_m`` apart (or at ``max_points`` points, whichever is fewer); first point = start,
+    last = goal."""
     ctrl = np.asarray(plan.control_points, dtype=float)
     mpu = plan.scenario.metres_per_unit
     _check_spline_matches_path(plan, ctrl, mpu)
     degree = min(3, len(ctrl) - 1)  # as planner.path.SplineBasis
     spline = BSpline(clamped_knots(len(ctrl), degree), ctrl * mpu, degree)
     speed = float(np.linalg.norm(spline.derivative()(np.linspace(0, 1, 4001)), axis=1).max())
-    n = int(min(MAX_DENSE_SAMPLES, max(2, math.ceil(1.05 * speed / spacing_m) + 1)))
+    n = int(min(max_points, max(2, math.ceil(1.05 * speed / spacing_m) + 1)))
     return spline(np.linspace(0.0, 1.0, n))
 
 
@@ -268,8 +279,6 @@ def build_mission(
     pts = spline_points_m(plan, tolerance / 2)
     checker = _LegChecker(pts, plan, tolerance)
     kept, notes = _fit_items(checker, max_items - fixed)
-    if not plan.feasible:
-        notes.append(f"the plan is not feasible (violation {plan.violation:.3g}); check it first")
     lat, lon = GeoFrame.for_scenario(origin, plan.scenario).to_geodetic(pts[:, 0], pts[:, 1])
     ground = float(checker._ground(pts[:1])[0])  # home: the ground under the start
     items = [
@@ -304,6 +313,40 @@ def build_mission(
         max_deviation_m=max_deviation_m(checker, kept),
         notes=notes,
     )
+
+
+def export_refusal(plan: PlanDocument, report: dict | None = None) -> str | None:
+    """Why ``plan`` (with its flyability ``report``, when given) should not be flown, in one line;
+    None when nothing speaks against it."""
+    if not plan.feasible:
+        broken = [k for k, v in plan.constraints.model_dump().items() if v > 0]
+        return (
+            f"plan: infeasible (violation {plan.violation:.3g}"
+            + (f": {', '.join(broken)}" if broken else "")
+            + ")"
+        )
+    if report is not None:
+        flyable = report.get("flyable") if isinstance(report, dict) else None
+        if not isinstance(flyable, bool):
+            raise UserError("report: not a flyability report (it has no true/false 'flyable')")
+        if not flyable:
+            limits = sorted({v.get("limit", "?") for v in report.get("violations") or []})
+            why = ", ".join(limits) or f"ended by {report.get('end', 'unknown')}"
+            return f"report: the {report.get('aircraft', 'aircraft')} cannot fly it ({why})"
+    return None
+
+
+def check_exportable(
+    plan: PlanDocument, report: dict | None = None, force: bool = False
+) -> list[str]:
+    """Raise :class:`ExportRefused` when :func:`export_refusal` objects and ``force`` is off;
+    otherwise the notes a forced export carries (empty when nothing objected)."""
+    reason = export_refusal(plan, report)
+    if reason is None:
+        return []
+    if not force:
+        raise ExportRefused(f"{reason}; not exported (force to export anyway)")
+    return [f"exported by force although {reason}"]
 
 
 def _fit_items(checker: _LegChecker, room: int) -> tuple[list[int], list[str]]:

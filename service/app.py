@@ -11,7 +11,7 @@ from service.errors import install_error_handlers
 from service.jobs import JobStore
 from service.middleware import ApiKeyMiddleware, BodyLimitMiddleware
 from service.pool import TaskPool
-from service.routes import export, health, jobs, plan, scenarios, ui
+from service.routes import export, geodetic, health, jobs, plan, scenarios, ui
 from service.schemas import ExperimentRequest, ExportRequest, PlanRequest, ValidateRequest
 from service.settings import Settings
 
@@ -52,7 +52,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.state.pool = pool
     app.state.jobs = JobStore(pool, settings)
     install_error_handlers(app)
-    for module in (health, scenarios, plan, jobs, export, ui):
+    for module in (health, scenarios, plan, jobs, export, geodetic, ui):
         app.include_router(module.router)
     app.add_middleware(BodyLimitMiddleware, limit=settings.max_body_bytes)
     if settings.api_key:

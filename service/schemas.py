@@ -11,7 +11,7 @@ from planner.geo import Origin
 from planner.mission import DEFAULT_MAX_ITEMS, END_ACTIONS
 from planner.optimizers import ALGORITHMS
 from planner.plandoc import PlanDocument
-from planner.scenario import Scenario
+from planner.scenario import Bounds, Scenario
 
 Algorithm = Literal[tuple(ALGORITHMS)]  # type: ignore[valid-type]
 JobState = Literal["queued", "running", "done", "failed", "cancelled"]
@@ -82,7 +82,12 @@ class ExportRequest(BaseModel):
 
     plan: PlanDocument
     origin: GeoOrigin
-    format: Literal["wpl", "plan"] = "wpl"
+    format: Literal["wpl", "plan", "kml", "geojson"] = Field(
+        "wpl", description="QGC WPL 110, QGroundControl .plan, KML 2.2 or GeoJSON"
+    )
+    force: bool = Field(
+        False, description="export an infeasible plan anyway (refused with 409 otherwise)"
+    )
     tolerance_m: float | None = Field(None, gt=0, description="max deviation from the spline")
     acceptance_radius_m: float | None = Field(None, gt=0)
     max_items: int = Field(DEFAULT_MAX_ITEMS, ge=1, le=100_000)
@@ -90,6 +95,28 @@ class ExportRequest(BaseModel):
     aircraft: str | None = Field(None, description="profile giving the cruise speed")
 
     _aircraft = field_validator("aircraft")(_known_aircraft)
+
+
+MAX_GEODETIC_POINTS = 10_000
+LocalPoint = tuple[float, float]
+
+
+class GeodeticRequest(BaseModel):
+    """``POST /geodetic``: local scenario points to latitude and longitude, in the projection the
+    exporter and the validator use (``planner.geo.GeoFrame``, centred on the bounds)."""
+
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
+
+    origin: GeoOrigin
+    unit: Literal["m", "km"] = Field(description="the scenario's unit, of bounds and points")
+    bounds: Bounds = Field(description="the scenario's bounds (the projection's centre)")
+    points: list[LocalPoint] = Field(
+        max_length=MAX_GEODETIC_POINTS, description="[x east, y north] in the scenario's unit"
+    )
+
+
+class GeodeticResponse(BaseModel):
+    points: list[tuple[float, float]] = Field(description="[lat, lon] in degrees, per point")
 
 
 class ValidateRequest(BaseModel):

@@ -75,11 +75,13 @@ def validate_task(plan, *, aircraft: str, origin, conditions=None, progress=None
     return json.loads(json.dumps(report))  # plain JSON types, whatever numpy left in it
 
 
-def export_task(plan, origin, fmt: str, progress=None, **options) -> tuple[str, str, str]:
-    from planner.mavlink import export_mission
+def export_task(plan, origin, fmt: str, progress=None, **options) -> tuple[str, str, str, list]:
+    """(content, media type, file name, the exporter's notes)."""
+    from planner.mavlink import export_with_mission
 
     plan = plan.model_copy(update={"scenario": _with_terrain(plan.scenario)})
-    return export_mission(plan, origin, fmt, **options)
+    content, media_type, filename, mission = export_with_mission(plan, origin, fmt, **options)
+    return content, media_type, filename, list(mission.notes)
 
 
 def experiment_task(scenario: Scenario, *, algorithms, runs: int, max_fe: int, progress=None):

@@ -182,7 +182,22 @@ def build_parser() -> argparse.ArgumentParser:
     p = _parser(sub, "export", "write a plan as a mission file for a ground station")
     p.add_argument("plan", metavar="PLAN.json")
     p.add_argument("--origin", required=True, help=ORIGIN_HELP)
-    p.add_argument("--format", default="wpl", choices=("wpl", "plan"), help="file format")
+    p.add_argument(
+        "--format",
+        default="wpl",
+        choices=("wpl", "plan", "kml", "geojson"),
+        help="QGC WPL 110, QGroundControl .plan, or KML / GeoJSON for Google Earth and QGIS",
+    )
+    p.add_argument(
+        "--report",
+        metavar="REPORT.json",
+        help="the plan's flyability report (uavplan validate): refuse it when not flyable",
+    )
+    p.add_argument(
+        "--force",
+        action="store_true",
+        help="export an infeasible or not flyable plan anyway (exit 1 refuses it otherwise)",
+    )
     p.add_argument("--out", help="output file (default: stdout)")
     p.add_argument(
         "--tolerance", type=float, help="max deviation from the spline, m (default: radius / 2)"

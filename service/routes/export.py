@@ -1,21 +1,42 @@
-from fastapi import APIRouter, Request, Response
+import json
 
+from fastapi import APIRouter, HTTPException, Request, Response
+
+from planner.mission import ExportRefused, check_exportable
 from service.parsing import read_plan_carrier
 from service.routes.plan import TIMEOUT
-from service.schemas import BODY_RESPONSES, UNAUTHORIZED, WORK_RESPONSES, ExportRequest, body_ref
+from service.schemas import (
+    BODY_RESPONSES,
+    UNAUTHORIZED,
+    WORK_RESPONSES,
+    ErrorMessage,
+    ExportRequest,
+    body_ref,
+)
 from service.sync import CLIENT_GONE, run_for_request
 from service.tasks import export_task, lean_plan
 
 router = APIRouter(tags=["export"], responses=UNAUTHORIZED)
 
+NOTES_HEADER = "X-Uavplan-Notes"
 MISSION_FILE = {
     200: {
         "description": "the mission file, as an attachment (Content-Disposition names it)",
         "content": {
             "text/plain": {"schema": {"type": "string"}},
             "application/json": {"schema": {"type": "object"}},
+            "application/vnd.google-earth.kml+xml": {"schema": {"type": "string"}},
+            "application/geo+json": {"schema": {"type": "object"}},
         },
-    }
+        "headers": {
+            NOTES_HEADER: {
+                "description": "the exporter's notes (a loosened tolerance, a forced export) "
+                "as a JSON array of strings, ASCII-escaped",
+                "schema": {"type": "string"},
+            }
+        },
+    },
+    409: {"model": ErrorMessage, "description": "the plan is infeasible; force exports it anyway"},
 }
 
 
@@ -26,8 +47,14 @@ MISSION_FILE = {
     openapi_extra=body_ref("ExportRequest"),
 )
 async def export(request: Request) -> Response:
-    """A plan as a MAVLink mission: QGC WPL 110 (``wpl``, text) or QGroundControl ``.plan``."""
+    """A plan as a MAVLink mission: QGC WPL 110 (``wpl``, text) or QGroundControl ``.plan``; or
+    as KML / GeoJSON of the path, waypoints, threats and zones.  An infeasible plan answers 409
+    unless ``force``."""
     req = await read_plan_carrier(request, ExportRequest)
+    try:
+        check_exportable(req.plan, force=req.force)
+    except ExportRefused as refused:
+        raise HTTPException(409, str(refused)) from None
     answer = await run_for_request(
         request,
         "export",
@@ -40,9 +67,13 @@ async def export(request: Request) -> Response:
         max_items=req.max_items,
         end=req.end,
         aircraft=req.aircraft,
+        force=req.force,
     )
     if answer is CLIENT_GONE:
         return Response(status_code=499)
-    content, media_type, filename = answer
-    disposition = f'attachment; filename="{filename}"'
-    return Response(content, media_type=media_type, headers={"Content-Disposition": disposition})
+    content, media_type, filename, notes = answer
+    headers = {
+        "Content-Disposition": f'attachment; filename="{filename}"',
+        NOTES_HEADER: json.dumps(notes),  # ensure_ascii: a header must be ASCII
+    }
+    return Response(content, media_type=media_type, headers=headers)

@@ -16,6 +16,7 @@ from planner.geo import GeoFrame, Origin
 from planner.mavlink import export_mission, export_with_mission, mavwp, write_atomically
 from planner.mission import (
     MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION,
+    ExportRefused,
     build_mission,
     segment_distances,
     spline_points_m,
@@ -234,14 +235,21 @@ def test_max_items_loosens_the_tolerance_and_says_so():
     assert mission.items[-2].lat == full.items[-2].lat  # still ends at the goal
 
 
-def test_an_infeasible_plan_exports_with_a_note():
+def infeasible_plan() -> PlanDocument:
     plan = paper_plan()
     free = np.array(plan.control_points[1:-1])
     free[:, 2] = 0.01  # below the hills
-    low = hand_laid_plan(plan.scenario, free)
+    return hand_laid_plan(plan.scenario, free)
+
+
+def test_an_infeasible_plan_is_refused_unless_forced():
+    low = infeasible_plan()
     assert not low.feasible
-    assert any("not feasible" in note for note in build_mission(low, ORIGIN).notes)
-    assert build_mission(plan, ORIGIN).notes == []
+    with pytest.raises(ExportRefused, match="plan: infeasible .*terrain.*; not exported"):
+        export_with_mission(low, ORIGIN, "wpl")
+    mission = export_with_mission(low, ORIGIN, "wpl", force=True)[3]
+    assert mission.notes and "exported by force although plan: infeasible" in mission.notes[0]
+    assert export_with_mission(paper_plan(), ORIGIN, "wpl")[3].notes == []
 
 
 def test_too_few_items_is_a_clear_error():
@@ -370,10 +378,10 @@ def test_fence_items_are_circle_exclusions():
 
 def test_unknown_format_is_refused():
     with pytest.raises(UserError, match="format"):
-        export_mission(paper_plan(), ORIGIN, "kml")
+        export_mission(paper_plan(), ORIGIN, "kmz")
 
 
-@pytest.mark.parametrize("text", ["91,8,0", "47,181,0", "nan,8,0", "47;8", "47"])
+@pytest.mark.parametrize("text", ["91,8,0", "47,181,0", "nan,8,0", "47;8", "47", "47,8"])
 def test_bad_origin_is_refused(text):
     with pytest.raises(UserError, match="origin"):
         Origin.parse(text)

@@ -57,7 +57,7 @@ def test_export_qgc_plan_has_the_no_fly_fence(client, planned):
     [
         ({"origin": {**ORIGIN, "lat": 95}}, ["body", "origin", "lat"]),
         ({"origin": None}, ["body", "origin"]),
-        ({"format": "kml"}, ["body", "format"]),
+        ({"format": "kmz"}, ["body", "format"]),
         ({"max_items": 2}, ["body", "max_items"]),
         ({"tolerance_m": -3}, ["body", "tolerance_m"]),
         ({"end": "crash"}, ["body", "end"]),
