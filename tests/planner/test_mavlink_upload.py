@@ -8,6 +8,7 @@ import subprocess
 import sys
 import time
 from functools import cache
+from pathlib import Path
 
 import pytest
 
@@ -169,8 +170,14 @@ def stored(vehicle, mission_type=0):
     return [item_from_message(m) for m in vehicle.stores[mission_type]]
 
 
+# in [dev]; looked for beside this Python too, for a virtual environment that is not activated
+MAVPROXY = shutil.which("mavproxy.py") or shutil.which(
+    "mavproxy.py", path=str(Path(sys.executable).parent)
+)
+
+
 @pytest.mark.slow
-@pytest.mark.skipif(shutil.which("mavproxy.py") is None, reason="MAVProxy is not installed")
+@pytest.mark.skipif(MAVPROXY is None, reason="MAVProxy is not installed (pip install -e '.[dev]')")
 def test_mavproxy_loads_our_waypoints_file_into_the_vehicle(tmp_path):
     """A ground station no one here wrote: MAVProxy's ``wp load`` of our .waypoints file."""
     path = mission_file(tmp_path, "wpl")
@@ -178,7 +185,7 @@ def test_mavproxy_loads_our_waypoints_file_into_the_vehicle(tmp_path):
     with VehicleEmulator() as vehicle:
         gcs = subprocess.Popen(
             [
-                "mavproxy.py",
+                MAVPROXY,
                 f"--master={vehicle.url}",
                 "--no-state",
                 "--default-modules=wp",
