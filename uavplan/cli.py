@@ -155,7 +155,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = _parser(sub, "validate", "fly a plan in JSBSim and judge whether it is flyable")
     p.add_argument("plan", metavar="PLAN.json")
     p.add_argument("--aircraft", default="c172x", help="aircraft profile")
-    p.add_argument("--origin", help=ORIGIN_HELP)
+    p.add_argument("--origin", help=f"{ORIGIN_HELP} (default: 47,8,0, planner.geo.DEFAULT_ORIGIN)")
     p.add_argument(
         "--wind",
         metavar="FROM_DEG/SPEED_MS",
