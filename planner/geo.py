@@ -18,9 +18,10 @@ through the centre and too large across them by about (rho / R)^2 / 6 at distanc
 Transverse Mercator on the centre's meridian is too large by (x / R)^2 / 2 at x east of it.  Over
 the paper scenario (1000 x 600 km) the worst scale error of a 1 km leg against ``pyproj.Geod``
 is 0.13 % for this projection and 0.31 % for a Transverse Mercator, at latitudes 0, 47 and 65
-alike (``python benchmarks/export_frame.py``).  Longitudes come back wrapped into [-180, 180); the projection itself is continuous across
-the date line.  A scenario that would come within :data:`POLE_MARGIN_M` of a pole is refused:
-headings and longitudes degenerate there and JSBSim's frame with them.
+alike (``python benchmarks/export_frame.py``).  Longitudes come back wrapped into [-180, 180);
+the projection itself is continuous across the date line.  A scenario that would come within
+:data:`POLE_MARGIN_M` of a pole is refused: headings and longitudes degenerate there and
+JSBSim's frame with them.
 """
 
 from __future__ import annotations
