@@ -329,11 +329,32 @@ def export_refusal(plan: PlanDocument, report: dict | None = None) -> str | None
         flyable = report.get("flyable") if isinstance(report, dict) else None
         if not isinstance(flyable, bool):
             raise UserError("report: not a flyability report (it has no true/false 'flyable')")
+        _check_report_is_of(plan, report)
         if not flyable:
             limits = sorted({v.get("limit", "?") for v in report.get("violations") or []})
             why = ", ".join(limits) or f"ended by {report.get('end', 'unknown')}"
             return f"report: the {report.get('aircraft', 'aircraft')} cannot fly it ({why})"
     return None
+
+
+REPORT_START_SLACK = 0.01  # of the bounds' diagonal: the validator's flight begins at the start
+
+
+def _check_report_is_of(plan: PlanDocument, report: dict) -> None:
+    """A report whose flight began elsewhere than the plan's start is another plan's."""
+    track = report.get("track") or []
+    try:
+        x, y = float(track[0][1]), float(track[0][2])
+    except (IndexError, TypeError, ValueError):
+        return  # no track to compare: the verdict alone is taken
+    sc = plan.scenario
+    b = sc.bounds
+    slack = REPORT_START_SLACK * math.hypot(b.x[1] - b.x[0], b.y[1] - b.y[0])
+    if math.hypot(x - sc.start.x, y - sc.start.y) > slack:
+        raise UserError(
+            f"report: its flight starts at ({x:g}, {y:g}) {sc.unit}, not at this plan's start "
+            f"({sc.start.x:g}, {sc.start.y:g}); it is another plan's report"
+        )
 
 
 def check_exportable(

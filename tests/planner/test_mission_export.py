@@ -49,9 +49,11 @@ def test_cli_force_exports_it_and_says_so(files):
     assert out.read_text().startswith("QGC WPL 110")
 
 
-def report(flyable: bool, **extra) -> dict:
+def report(flyable: bool, start=(100.0, 50.0)) -> dict:
+    """A report as uavplan validate writes it, its track beginning at ``start`` (km)."""
     violations = [] if flyable else [{"limit": "climb"}, {"limit": "curvature"}]
-    return {"aircraft": "c172x", "flyable": flyable, "violations": violations, "track": []} | extra
+    track = [[0.0, *start, 0.15, 50.0, 0.0, 0.0], [1.0, start[0] + 0.05, start[1], 0.15, 50, 0, 0]]
+    return {"aircraft": "c172x", "flyable": flyable, "violations": violations, "track": track}
 
 
 def test_cli_refuses_a_plan_its_report_calls_not_flyable(files, tmp_path):
@@ -65,6 +67,17 @@ def test_cli_refuses_a_plan_its_report_calls_not_flyable(files, tmp_path):
     flyable.write_text(json.dumps(report(True)))
     run = _cli("export", str(good), "--origin", "47,8,400", "--report", str(flyable))
     assert run.returncode == 0, run.stderr
+
+
+def test_cli_another_plans_report_is_bad_input(files, tmp_path):
+    good, _, out = files
+    other = tmp_path / "other.json"
+    other.write_text(json.dumps(report(True, start=(400.0, 300.0))))
+    run = _cli(
+        "export", str(good), "--origin", "47,8,400", "--report", str(other), "--out", str(out)
+    )
+    assert run.returncode == 2 and "another plan's report" in one_line(run)
+    assert not out.exists()
 
 
 def test_cli_a_report_that_is_not_one_is_bad_input(files):
@@ -231,3 +244,20 @@ def test_geojson_wraps_longitudes_at_the_date_line():
     assert min(lons) >= -180 and max(lons) < 180 and min(lons) < -170  # crossed, wrapped
     steps = np.abs(np.diff(lons))
     assert (np.minimum(steps, 360 - steps) < 1.0).all() and math.isfinite(sum(lons))
+
+
+@pytest.mark.slow
+def test_cli_takes_a_real_report_of_the_plan(tmp_path):
+    """plan -> validate -> export --report, as a user chains them (the valley, Aerosonde)."""
+    plan, rep, out = tmp_path / "p.json", tmp_path / "r.json", tmp_path / "m.waypoints"
+    steps = [
+        ("plan", "valley", "--aircraft", "aerosonde", "--out", str(plan)),
+        ("validate", str(plan), "--aircraft", "aerosonde", "--origin", "46.5,9.8,1200"),
+        ("export", str(plan), "--origin", "46.5,9.8,1200", "--report", str(rep), "--out", str(out)),
+    ]
+    steps[1] += ("--out", str(rep))
+    for args in steps:
+        run = _cli(*args)
+        assert run.returncode == 0, run.stderr
+    assert json.loads(rep.read_text())["flyable"] is True
+    assert out.read_text().startswith("QGC WPL 110")
