@@ -684,6 +684,14 @@ def test_waypoint_list_is_the_exported_mission(page, server, tmp_path, downloads
     assert rows[1][1].startswith("TAKEOFF") and rows[2][1].startswith("WAYPOINT")
     assert rows[2][5].startswith("GLOBAL_RELATIVE_ALT")
 
+    page.refresh()  # the origin typed is kept across a reload
+    wait(page, lambda d: js(d, "return !!window.uavplan.scenario"))
+    assert [by_id(page, f"origin-{k}").get_attribute("value") for k in ("lat", "lon", "alt")] == [
+        "47.0",
+        "8.0",
+        "612.5",
+    ]
+
 
 @pytest.mark.browser
 @needs_chromium

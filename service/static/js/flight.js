@@ -72,6 +72,36 @@ export function showReport(report, unit) {
     p.textContent = `wind from ${fmt(c.wind_from_deg)}° at ${fmt(c.wind_speed_ms)} m/s, turbulence ${c.turbulence}`;
     box.append(p);
   }
+  const flown = [];
+  if (report.end)
+    flown.push(row(["ended", report.end === "goal" ? "at the goal" : report.end, ""]));
+  if (report.mission) {
+    const m = report.mission;
+    const radius =
+      m.acceptance_radius_m === undefined ? "" : `, acceptance ${fmt(m.acceptance_radius_m)} m`;
+    flown.push(
+      row(["flew", `the exported mission (${m.waypoints ?? "?"} waypoints${radius})`, ""]),
+    );
+  }
+  for (const [k, v] of Object.entries(report.exposure ?? {}))
+    flown.push(row([`inside ${k}`, fmt(v), unit]));
+  if (report.clearance_min !== undefined)
+    flown.push(row(["least clearance", fmt(report.clearance_min), unit]));
+  for (const [kind, u] of [
+    ["fuel", "kg"],
+    ["energy", "Wh"],
+  ]) {
+    const f = report[kind];
+    if (f)
+      flown.push(
+        row([
+          `${kind} used / left / reserve`,
+          `${fmt(f[`used_${u.toLowerCase()}`])} / ${fmt(f[`remaining_${u.toLowerCase()}`])} / ${fmt(f[`reserve_${u.toLowerCase()}`])}`,
+          u,
+        ]),
+      );
+  }
+  if (flown.length) table(box, "The flight", null, flown);
   const e = report.errors;
   table(
     box,
@@ -103,7 +133,14 @@ export function showReport(report, unit) {
     v.length ? ["#", "what"] : null,
     v.length
       ? v.map((item, k) =>
-          row([`F${k + 1}`, flightTitle(item, k, unit).replace(/^F\d+ /, "")], "violated"),
+          row(
+            [
+              `F${k + 1}`,
+              flightTitle(item, k, unit).replace(/^F\d+ /, "") +
+                (item.reason ? ` (${item.reason})` : ""),
+            ],
+            "violated",
+          ),
         )
       : [row(["none"])],
   );

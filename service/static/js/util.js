@@ -136,12 +136,15 @@ export function marker(parent, cx, cy, label, colour, shape, title) {
       g,
     );
   else el("circle", { cx, cy, r: 7, fill: "none", stroke: colour, "stroke-width": 2.5 }, g);
-  el("text", { x: cx + 10, y: cy - 8, class: "label", style: `fill: ${colour}` }, g, label);
+  // neighbours are numbered in order: odd numbers label above, even below, so close ones stay apart
+  const below = Number(label.slice(1)) % 2 === 0;
+  const at = { x: cx + 9, y: below ? cy + 18 : cy - 9, class: "label", style: `fill: ${colour}` };
+  el("text", at, g, label);
   el("title", {}, g, title);
   return g;
 }
 
-/** Indices of ``path`` samples nearest to (x, y), searched within [i0, i1]. */
+/** The index of the ``path`` sample nearest to (x, y), searched within [i0, i1]. */
 export function nearestSample(path, x, y, i0 = 0, i1 = path.length - 1) {
   let best = i0;
   let bestD = Infinity;
