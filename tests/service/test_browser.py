@@ -137,7 +137,9 @@ def choose(driver, element_id, value) -> None:
 
 
 def polyline_points(driver, element_id) -> list[tuple[float, float]]:
-    text = by_id(driver, element_id).get_attribute("points")
+    text = js(
+        driver, "return document.getElementById(arguments[0]).getAttribute('points')", element_id
+    )
     return [tuple(map(float, p.split(","))) for p in text.split()]
 
 
@@ -165,6 +167,7 @@ def full_screenshot(driver, path: Path) -> Path:
         driver.save_screenshot(str(path))
     finally:
         driver.execute_cdp_cmd("Emulation.clearDeviceMetricsOverride", {})
+        settled(driver)  # back to the window's size: the views are redrawn for it
     return path
 
 
@@ -684,6 +687,16 @@ def test_waypoint_list_is_the_exported_mission(page, server, tmp_path, downloads
     assert rows[1][1].startswith("TAKEOFF") and rows[2][1].startswith("WAYPOINT")
     assert rows[2][5].startswith("GLOBAL_RELATIVE_ALT")
 
+    for fmt, mark in (("kml", "<kml"), ("geojson", '"FeatureCollection"')):
+        if fmt in js(page, "return window.uavplan.features.exportFormats"):
+            choose(page, "export-format", fmt)
+            by_id(page, "export-btn").click()
+            if not plan["feasible"]:
+                by_id(page, "export-force").click()
+            path = downloads / f"valley-gbso-cr-seed5.{fmt}"
+            wait(page, lambda _, p=path: p.exists() and p.stat().st_size > 0, timeout=20)
+            assert mark in path.read_text()
+
     page.refresh()  # the origin typed is kept across a reload
     wait(page, lambda d: js(d, "return !!window.uavplan.scenario"))
     assert [by_id(page, f"origin-{k}").get_attribute("value") for k in ("lat", "lon", "alt")] == [
@@ -722,6 +735,13 @@ def test_flown_track_and_its_violations_stay_inside_the_frames(page, tmp_path):
     assert labels == [f"F{k + 1}" for k in range(len(report["violations"]))]
     rows = page.find_elements("css selector", "#report tr.violated")
     assert [r.find_elements("tag name", "td")[0].text for r in rows] == labels
+    if js(page, "return window.uavplan.features.mission"):  # the exported mission, flown
+        by_id(page, "fly-mission").click()
+        report = fly_in_page(page)
+        assert "mission" in report and "the exported mission" in by_id(page, "report").text
+        track = polyline_points(page, "profile-track")
+        assert all(x0 - 0.5 <= x <= x1 + 0.5 and y0 - 0.5 <= y <= y1 + 0.5 for x, y in track)
+        shot(page, tmp_path, "2-mission-flown")
 
 
 @pytest.mark.browser
