@@ -827,8 +827,23 @@ def test_zoom_pan_and_a_cursor_shared_by_map_and_profile(page, tmp_path):
     assert profile_x == pytest.approx(polyline_points(page, "profile-path")[chosen][0], abs=0.2)
     readout = by_id(page, "cursor-readout").text
     assert f"path sample {chosen}" in readout and "above the terrain" in readout
-    if js(page, "return window.uavplan.features.geodetic"):
+    if js(page, "return window.uavplan.features.geodetic"):  # lat, lon of the sample, as exported
         wait(page, lambda d: "°" in by_id(d, "cursor-latlon").text)
+        profile = by_id(page, "profile")
+        pbox = rect(page, "profile")
+        pscale = pbox["width"] / js(page, "return arguments[0].viewBox.baseVal.width", profile)
+        k2 = len(plan["path"]) // 2
+        px, py = polyline_points(page, "profile-path")[k2]
+        offset = (px * pscale - pbox["width"] / 2, py * pscale - pbox["height"] / 2)
+        ActionChains(page).move_to_element_with_offset(profile, *map(int, offset)).perform()
+        wait(page, lambda d: js(d, "return window.uavplan.cursor") not in (None, chosen))
+        k2 = js(page, "return window.uavplan.cursor")
+        scenario = parse_scenario(plan["scenario"])
+        frame = GeoFrame.for_scenario(Origin(47.0, 8.0, 400.0), scenario)
+        x, y = (scenario.metres_per_unit * c for c in plan["path"][k2][:2])
+        lat, lon = frame.to_geodetic(x, y)
+        expected = f"{float(lat):.6f}° {float(lon):.6f}°"
+        wait(page, lambda d: by_id(d, "cursor-latlon").text == expected)
     assert page.find_elements("id", "origin-marker")
     shot(page, tmp_path, "2-cursor")
 
