@@ -92,8 +92,9 @@ export function drawConvergence(plan) {
   svg.setAttribute("viewBox", `0 0 ${width} ${f.ph + m.top + m.bottom}`);
   const fe = history.map((h) => h[0]);
   const cost = history.map((h) => h[1]);
-  const lo = Math.min(...cost);
-  const hi = Math.max(...cost);
+  const pad = Math.max(...cost) - Math.min(...cost) > 0 ? 0 : 0.01 * Math.abs(cost[0]) || 1;
+  const lo = Math.min(...cost) - pad; // a flat history (a seeded start that stayed best) mid-chart
+  const hi = Math.max(...cost) + pad;
   const X = (v) => m.left + ((v - fe[0]) / (fe[fe.length - 1] - fe[0] || 1)) * f.pw;
   const Y = (v) => m.top + f.ph - ((v - lo) / (hi - lo || 1)) * f.ph;
   el(

@@ -138,7 +138,11 @@ export function marker(parent, cx, cy, label, colour, shape, title) {
   else el("circle", { cx, cy, r: 7, fill: "none", stroke: colour, "stroke-width": 2.5 }, g);
   // neighbours are numbered in order: odd numbers label above, even below, so close ones stay apart
   const below = Number(label.slice(1)) % 2 === 0;
-  const at = { x: cx + 9, y: below ? cy + 18 : cy - 9, class: "label", style: `fill: ${colour}` };
+  const width = (parent.ownerSVGElement ?? parent).viewBox.baseVal.width;
+  const left = cx > width - 50; // near the right edge: the number on the left, not cut off
+  const at = { x: left ? cx - 9 : cx + 9, y: below ? cy + 18 : cy - 9, class: "label" };
+  if (left) at["text-anchor"] = "end";
+  at.style = `fill: ${colour}`;
   el("text", at, g, label);
   el("title", {}, g, title);
   return g;
