@@ -26,6 +26,20 @@ def document_kind(doc: object) -> str | None:
     return None
 
 
+class _DuplicateKey(ValueError):
+    pass
+
+
+def _refuse_duplicates(pairs: list[tuple[str, object]]) -> dict:
+    """JSON allows a key twice and keeps the last; a planner must not guess which was meant."""
+    doc = dict(pairs)
+    if len(doc) != len(pairs):
+        seen = set()
+        twice = next(k for k, _ in pairs if k in seen or seen.add(k))
+        raise _DuplicateKey(repr(twice))
+    return doc
+
+
 def read_json(path: str | Path, kind: str) -> str:
     """The text of a JSON file holding a document of ``kind``; the caller validates it."""
     try:
@@ -37,9 +51,11 @@ def read_json(path: str | Path, kind: str) -> str:
     except UnicodeDecodeError:
         raise UserError(f"{kind}: {str(path)!r} is not a JSON text file") from None
     try:
-        doc = json.loads(text)
+        doc = json.loads(text, object_pairs_hook=_refuse_duplicates)
     except json.JSONDecodeError as err:
         raise UserError(f"{kind}: {str(path)!r} is not valid JSON: {err}") from None
+    except _DuplicateKey as err:
+        raise UserError(f"{kind}: {str(path)!r} gives the key {err} twice in one object") from None
     found = document_kind(doc)
     if found is not None and found != kind:
         raise UserError(f"{kind}: {str(path)!r} is a {found}, not a {kind}")

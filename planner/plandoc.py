@@ -122,7 +122,7 @@ def parse_plan(data: dict | str | bytes) -> PlanDocument:
     try:
         if isinstance(data, dict):
             return PlanDocument.model_validate(data)
-        return PlanDocument.model_validate_json(data)
+        return PlanDocument.model_validate_json(data, strict=True)  # no strings for numbers
     except ValidationError as err:
         raise UserError(f"invalid plan: {format_validation_error(err)}") from None
 

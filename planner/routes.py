@@ -392,7 +392,9 @@ def seed_run(
     stage = route_seeds(problem, options)
     if stage.seeds is None:
         return Seeding(None, stage, -1, 0, time.perf_counter() - t0)
-    seeds = stage.seeds[: max(1, max_fe // 2)]
+    seeds = stage.seeds[: max_fe // 2]
+    if not len(seeds):  # a budget of one FE leaves nothing to choose a corridor with
+        return Seeding(None, stage, -1, 0, time.perf_counter() - t0)
     if race_fe and len(seeds) * race_fe <= max_fe // 2:
         runs = [minimize(problem, algorithm, seed=seed, max_fe=race_fe, x0=x[None]) for x in seeds]
         f = np.array([r.cost for r in runs])

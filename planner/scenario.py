@@ -214,7 +214,7 @@ def parse_scenario(data: dict | str | bytes) -> Scenario:
     try:
         if isinstance(data, dict):
             return Scenario.model_validate(data)
-        return Scenario.model_validate_json(data)
+        return Scenario.model_validate_json(data, strict=True)  # no strings for numbers
     except ValidationError as err:
         raise UserError(f"invalid scenario: {format_validation_error(err)}") from None
 

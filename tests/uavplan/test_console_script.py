@@ -26,8 +26,14 @@ def files(tmp_path_factory):
     plan = folder / "plan.json"
     r = run("plan", "--max-fe", "500", "--out", plan, cwd=folder)
     assert r.returncode in (0, 1), r.stderr
-    scenario = folder / "scenario.json"
-    scenario.write_text(json.dumps(json.loads(plan.read_text())["scenario"]))
+    doc = json.loads(plan.read_text())["scenario"]
+    (folder / "scenario.json").write_text(json.dumps(doc))
+    text = json.dumps(doc)
+    (folder / "duplicate.json").write_text(
+        text.replace('"unit": "km"', '"unit": "km", "unit": "m"')
+    )
+    (folder / "string.json").write_text(text.replace('"x": 100', '"x": "100"', 1))
+    (folder / "boolean.json").write_text(text.replace('"weight": 1.0', '"weight": true', 1))
     return folder
 
 
@@ -42,6 +48,9 @@ BAD = {
     "plan a plan": ["plan", "plan.json"],
     "plan a missing file": ["plan", "nope.json"],
     "plan a folder": ["plan", "."],
+    "duplicate key": ["plan", "duplicate.json"],
+    "string for a number": ["plan", "string.json"],
+    "boolean for a number": ["plan", "boolean.json"],
     "validate a png": ["validate", "plan.png"],
     "validate a scenario": ["validate", "scenario.json"],
     "export a png": ["export", "plan.png", "--origin", "47,8,400"],
@@ -71,9 +80,28 @@ def test_plot_name_is_checked_before_the_plan_is_written(files):
 
 def test_infeasible_plan_exits_1_and_still_writes_the_document(files):
     # 25 FEs are one random population: no path of it clears the shipped scenario's limits
-    r = run("plan", "--algorithm", "de", "--max-fe", "25", "--out", "bad.json", cwd=files)
+    r = run(
+        "plan",
+        "--algorithm",
+        "de",
+        "--init",
+        "random",
+        "--max-fe",
+        "25",
+        "--out",
+        "bad.json",
+        cwd=files,
+    )
     doc = json.loads((files / "bad.json").read_text())
     assert not doc["feasible"] and r.returncode == 1 and "INFEASIBLE" in r.stderr
+
+
+@pytest.mark.parametrize("budget", ["1", "2", "3"])
+def test_the_smallest_budgets_plan(files, budget):
+    r = run("plan", "--max-fe", budget, "--out", f"tiny{budget}.json", cwd=files)
+    doc = json.loads((files / f"tiny{budget}.json").read_text())
+    assert r.returncode in (0, 1) and "Traceback" not in r.stderr
+    assert doc["evaluations"] == int(budget)
 
 
 def test_experiment_refuses_to_replace_another_budget(files):
