@@ -82,10 +82,12 @@ def main() -> None:
         driver = chrome(str(Path(tmp) / "profile"))
         wait = WebDriverWait(driver, 120, poll_frequency=0.02)
         try:
-            t0 = time.perf_counter()
-            driver.get(url + "/")
-            wait.until(lambda d: d.execute_script("return !!window.uavplan.scenario"))
-            print(f"page load to first scenario drawn: {1000 * (time.perf_counter() - t0):.0f} ms")
+            for when in ("fresh server", "again"):  # the first pays the server's warm-up
+                t0 = time.perf_counter()
+                driver.get(url + "/")
+                wait.until(lambda d: d.execute_script("return !!window.uavplan.scenario"))
+                ms = 1000 * (time.perf_counter() - t0)
+                print(f"page load to first scenario drawn ({when}): {ms:.0f} ms")
             names = [o.get_attribute("value") for o in driver.find_elements(By.TAG_NAME, "option")]
             for name in [n for n in names if n in ("paper-table3", "valley")]:
                 Select(driver.find_element(By.ID, "scenario-select")).select_by_value(name)
