@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import asyncio
 import logging
 from contextlib import asynccontextmanager
 
@@ -9,10 +10,17 @@ from fastapi import FastAPI
 
 from service.errors import install_error_handlers
 from service.jobs import JobStore
-from service.middleware import ApiKeyMiddleware, BodyLimitMiddleware
+from service.middleware import ApiKeyMiddleware, BodyGuardMiddleware, MethodsMiddleware
+from service.parsing import ScenarioCache
 from service.pool import TaskPool
 from service.routes import export, geodetic, health, jobs, plan, scenarios, ui
-from service.schemas import ExperimentRequest, ExportRequest, PlanRequest, ValidateRequest
+from service.schemas import (
+    ExperimentRequest,
+    ExportRequest,
+    GeodeticRequest,
+    PlanRequest,
+    ValidateRequest,
+)
 from service.settings import Settings
 
 DESCRIPTION = """UAV path planning (GBSO-CR and baselines) over HTTP.
@@ -29,12 +37,17 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     async def lifespan(_: FastAPI):
         await pool.start()
         logging.getLogger("uvicorn.error").info(
-            "uavplan: %s backend, %d workers + %d queued, max_fe %d, API key %s",
+            "uavplan: %s backend, %d workers + %d queued, max_fe %d, API key %s; timeouts: "
+            "headers %g s, body %g s, request %g s, shutdown %g s",
             pool.backend_name,
             settings.workers,
             settings.queue_size,
             settings.max_fe,
             "required" if settings.api_key else "off",
+            settings.header_timeout_s,
+            settings.body_timeout_s,
+            settings.request_timeout_s,
+            settings.shutdown_timeout_s,
         )
         try:
             yield
@@ -51,15 +64,20 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.state.settings = settings
     app.state.pool = pool
     app.state.jobs = JobStore(pool, settings)
+    app.state.scenario_cache = ScenarioCache(settings.scenario_cache_bytes)
+    app.state.parse_slots = asyncio.Semaphore(settings.parse_concurrency)
     install_error_handlers(app)
     for module in (health, scenarios, plan, jobs, export, geodetic, ui):
         app.include_router(module.router)
-    app.add_middleware(BodyLimitMiddleware, limit=settings.max_body_bytes)
+    app.add_middleware(
+        BodyGuardMiddleware, limit=settings.max_body_bytes, timeout_s=settings.body_timeout_s
+    )
+    app.add_middleware(MethodsMiddleware, router=app.router)
     if settings.api_key:
         app.add_middleware(ApiKeyMiddleware, api_key=settings.api_key)  # outermost: first
     _extend_openapi(
         app,
-        [PlanRequest, ExportRequest, ValidateRequest, ExperimentRequest],
+        [PlanRequest, ExportRequest, ValidateRequest, ExperimentRequest, GeodeticRequest],
         bearer=bool(settings.api_key),
     )
     return app

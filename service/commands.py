@@ -14,15 +14,25 @@ def serve_command(args: argparse.Namespace) -> int:
     import uvicorn
 
     from service.app import create_app
+    from service.protocol import protocol_class
 
     try:
         settings = Settings()
     except ValidationError as err:
         problems = "; ".join(
-            f"UAVPLAN_{'_'.join(map(str, e['loc'])).upper()}: {e['msg']}" for e in err.errors()
+            f"UAVPLAN_{'_'.join(map(str, e['loc'])).upper()}: "
+            + e["msg"].removeprefix("Value error, ")
+            for e in err.errors()
         )
         raise UserError(f"settings: {problems}") from None
     if not 0 < args.port < 65536:
         raise UserError(f"--port: {args.port} is not a TCP port")
-    uvicorn.run(create_app(settings), host=args.host, port=args.port, log_level="info")
+    uvicorn.run(
+        create_app(settings),
+        host=args.host,
+        port=args.port,
+        log_level="info",
+        http=protocol_class(settings.header_timeout_s),
+        timeout_graceful_shutdown=settings.shutdown_timeout_s,
+    )
     return 0

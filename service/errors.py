@@ -7,8 +7,9 @@ import re
 
 from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
-from fastapi.responses import JSONResponse
+from fastapi.responses import JSONResponse, Response
 from starlette.exceptions import HTTPException as StarletteHTTPException
+from starlette.requests import ClientDisconnect
 
 from planner.errors import UserError
 from service.pool import PoolFull, TaskCancelled, WorkerLost
@@ -28,8 +29,24 @@ class BodyTooLarge(Exception):
         super().__init__(f"request body is larger than the limit of {limit} bytes")
 
 
+class UnsupportedMediaType(Exception):
+    def __init__(self, media: str):
+        got = f"Content-Type {media!r}" if media else "no Content-Type"
+        super().__init__(f"the body must be JSON, sent as Content-Type application/json ({got})")
+
+
+class BodyTimeout(Exception):
+    def __init__(self, timeout_s: float):
+        super().__init__(
+            f"the request body did not arrive within {timeout_s:g} s (UAVPLAN_BODY_TIMEOUT_S)"
+        )
+
+
 class RequestTimeout(Exception):
     pass
+
+
+CLOSE = {"Connection": "close"}  # the rest of an unread body is not worth reading
 
 
 def field_errors(errors, prefix: tuple = ()) -> list[dict]:
@@ -92,7 +109,21 @@ def install_error_handlers(app: FastAPI) -> None:
 
     @app.exception_handler(BodyTooLarge)
     async def _too_large(_: Request, exc: BodyTooLarge):
-        return message(413, str(exc))
+        return message(413, str(exc), CLOSE)
+
+    @app.exception_handler(UnsupportedMediaType)
+    async def _not_json(_: Request, exc: UnsupportedMediaType):
+        return message(415, str(exc), CLOSE)
+
+    @app.exception_handler(BodyTimeout)
+    async def _slow_body(request: Request, exc: BodyTimeout):
+        log.info("%s: %s; answered 408", _peer(request), exc)
+        return message(408, str(exc), CLOSE)
+
+    @app.exception_handler(ClientDisconnect)
+    async def _hung_up(request: Request, exc: ClientDisconnect):
+        log.info("%s hung up during %s %s", _peer(request), request.method, request.url.path)
+        return Response(status_code=499)  # nobody receives it; nginx's "client closed request"
 
     @app.exception_handler(Exception)
     async def _bug(_: Request, exc: Exception):
@@ -102,3 +133,8 @@ def install_error_handlers(app: FastAPI) -> None:
     @app.exception_handler(StarletteHTTPException)
     async def _http(_: Request, exc: StarletteHTTPException):
         return message(exc.status_code, str(exc.detail), getattr(exc, "headers", None))
+
+
+def _peer(request: Request) -> str:
+    client = request.client
+    return f"{client.host}:{client.port}" if client else "client"

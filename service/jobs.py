@@ -62,6 +62,12 @@ class JobStore:
         self.settings = settings
         self._jobs: dict[str, Job] = {}
 
+    def __len__(self) -> int:
+        return len(self._jobs)
+
+    def values(self):
+        return self._jobs.values()
+
     def submit(self, kind: str, fn, *args, **kwargs) -> Job:
         """Queue ``fn`` as a job; raises PoolFull like any task."""
         self._evict()

@@ -7,8 +7,7 @@ from __future__ import annotations
 
 import hashlib
 import json
-import threading
-from collections import OrderedDict
+import math
 
 from fastapi import Request
 from fastapi.concurrency import run_in_threadpool
@@ -16,22 +15,17 @@ from fastapi.exceptions import RequestValidationError
 from pydantic import BaseModel, ValidationError
 
 from planner.scenario import Scenario
-from service.errors import user_error
+from service.caches import ByteBudgetCache
+from service.errors import UnsupportedMediaType, user_error
 from service.schemas import ExperimentRequest, PlanRequest
 from service.settings import Settings
 from service.tasks import lean
 
-SCENARIO_CACHE_SIZE = 32
 
-
-class ScenarioCache:
-    """Validated scenarios by their canonical JSON: clients resend the same scenario, and
-    validating one rasterises its terrain (tens of ms of the server's CPU)."""
-
-    def __init__(self, size: int = SCENARIO_CACHE_SIZE):
-        self.size = size
-        self._items: OrderedDict[str, Scenario] = OrderedDict()
-        self._lock = threading.Lock()
+class ScenarioCache(ByteBudgetCache):
+    """Validated scenarios by their canonical JSON, lean (without their rasterised terrain),
+    up to a budget in bytes: clients resend the same scenario, and validating one rasterises
+    its terrain (tens of ms of the server's CPU)."""
 
     @staticmethod
     def key(raw) -> str | None:
@@ -39,50 +33,64 @@ class ScenarioCache:
             return None
         return hashlib.sha256(json.dumps(raw, sort_keys=True).encode()).hexdigest()
 
-    def get(self, key: str | None) -> Scenario | None:
-        with self._lock:
-            if key in self._items:
-                self._items.move_to_end(key)
-                return self._items[key]
-        return None
-
     def put(self, key: str | None, scenario) -> None:
-        if key is None or not isinstance(scenario, Scenario):
-            return
-        with self._lock:  # kept lean: a rasterised terrain can be tens of MB
-            self._items[key] = lean(scenario)
-            while len(self._items) > self.size:
-                self._items.popitem(last=False)
+        if key is not None and isinstance(scenario, Scenario):
+            super().put(key, lean(scenario))
 
 
-scenario_cache = ScenarioCache()
+class DuplicateKey(ValueError):
+    pass
+
+
+def _refuse_duplicates(pairs: list[tuple]) -> dict:
+    obj = dict(pairs)
+    if len(obj) < len(pairs):
+        seen = set()
+        name = next(k for k, _ in pairs if k in seen or seen.add(k))
+        raise DuplicateKey(f"duplicate key {name!r}: a JSON object names each key once")
+    return obj
+
+
+def require_json(request: Request) -> None:
+    media = request.headers.get("content-type", "").split(";")[0].strip().lower()
+    if media != "application/json":
+        raise UnsupportedMediaType(media)
 
 
 async def read_body(request: Request, model: type[BaseModel], precheck=None) -> BaseModel:
+    require_json(request)
     body = await request.body()
-    return await run_in_threadpool(parse_body, body, model, precheck)
+    state = request.app.state
+    async with state.parse_slots:  # each may rasterise a terrain: bound the memory at once
+        return await run_in_threadpool(parse_body, body, model, precheck, state.scenario_cache)
 
 
-def parse_body(body: bytes, model: type[BaseModel], precheck=None) -> BaseModel:
+def parse_body(body: bytes, model: type[BaseModel], precheck=None, cache=None) -> BaseModel:
+    """Validate strictly (no strings for numbers, no booleans for integers), refusing
+    duplicate keys; a cached scenario is taken as it is, not validated again."""
     try:
-        data = json.loads(body)
+        data = json.loads(body, object_pairs_hook=_refuse_duplicates)
+    except DuplicateKey as err:
+        raise user_error(str(err)) from None
     except (ValueError, RecursionError) as err:
         raise user_error(f"malformed JSON: {err}") from None
     if precheck is not None:
         precheck(data)
     key = ScenarioCache.key(data.get("scenario")) if isinstance(data, dict) else None
-    cached = scenario_cache.get(key)
+    cached = cache.get(key) if cache is not None and key else None
     try:
-        if cached is not None:  # an instance is taken as it is, not validated again
-            return model.model_validate({**data, "scenario": cached})
-        parsed = model.model_validate(data)
-        scenario_cache.put(key, getattr(parsed, "scenario", None))
-        return parsed
+        if cached is not None:  # an instance is taken as it is; the rest is plain JSON values
+            parsed = model.model_validate({**data, "scenario": cached}, strict=True)
+        else:  # JSON mode: strict, yet arrays are tuples where the model says so
+            parsed = model.model_validate_json(body, strict=True)
     except ValidationError as err:
         errors = err.errors(include_url=False, include_context=False, include_input=False)
         raise RequestValidationError([{**e, "loc": ("body", *e["loc"])} for e in errors]) from None
     except (ArithmeticError, TypeError) as err:  # a model check overwhelmed by absurd numbers
         raise user_error(f"numbers out of range: {type(err).__name__}: {err}") from None
+    if cache is not None and cached is None and key:
+        cache.put(key, getattr(parsed, "scenario", None))
+    return parsed
 
 
 def terrain_work_check(settings: Settings, where: tuple = ("scenario",)):
@@ -100,6 +108,8 @@ def terrain_work_check(settings: Settings, where: tuple = ("scenario",)):
             cells /= terrain["cell"] ** 2
             peaks = max(1, len(terrain.get("peaks", [])))
         except Exception:  # malformed: the validation names the field
+            return
+        if not math.isfinite(cells):  # a non-finite bound or cell: the validation names it
             return
         if cells * peaks > settings.max_terrain_work:
             raise user_error(

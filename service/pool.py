@@ -13,24 +13,14 @@ from __future__ import annotations
 import asyncio
 import logging
 import math
-import multiprocessing
 import os
 import threading
 import time
 import uuid
-from concurrent.futures import ProcessPoolExecutor
-from concurrent.futures.process import BrokenProcessPool
 
+from service.procpool import ProcessPool, WorkerLost
 from service.settings import Settings
-from service.worker import (
-    DaskReporter,
-    LocalReporter,
-    TaskCancelled,
-    cancel_event_name,
-    init_worker,
-    ping,
-    run_task,
-)
+from service.worker import DaskReporter, TaskCancelled, cancel_event_name, run_task
 
 log = logging.getLogger("uavplan.service")
 
@@ -43,14 +33,13 @@ class PoolFull(Exception):
         self.retry_after_s = retry_after_s
 
 
-class WorkerLost(Exception):
-    """A worker process died (crash, out of memory) while holding the task."""
-
-
+HEALTH_TIMEOUT_S = 3.0
 BLAS_THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
 
 
 class LocalBackend:
+    """Spawned worker processes, watched and replaced when they die (service.procpool)."""
+
     name = "local"
 
     def __init__(self, settings: Settings, on_event):
@@ -58,62 +47,25 @@ class LocalBackend:
         # oversubscribes the cores (5x slower at 400 samples on 2 cores)
         for var in BLAS_THREAD_VARIABLES:
             os.environ.setdefault(var, "1")  # inherited by the spawned workers
-        self._ctx = multiprocessing.get_context("spawn")  # no fork of a threaded server
-        self._settings = settings
-        self._events = self._ctx.Queue()
-        self._manager = self._ctx.Manager()
-        self._cancelled = self._manager.dict()
-        self._executor = self._new_executor()
-        self._drain = threading.Thread(target=self._drain_events, args=(on_event,), daemon=True)
-        self._drain.start()
-
-    def _new_executor(self) -> ProcessPoolExecutor:
-        reporter = LocalReporter(self._events, self._cancelled)
-        return ProcessPoolExecutor(
-            self._settings.workers,
-            mp_context=self._ctx,
-            initializer=init_worker,
-            initargs=(reporter, self._settings.warm_up),
+        self._pool = ProcessPool(
+            settings.workers, on_event, (settings.warm_up, settings.terrain_cache_bytes)
         )
 
-    def _drain_events(self, on_event) -> None:
-        while (event := self._events.get()) is not None:
-            on_event(*event)
-
-    def warm(self) -> None:
-        """Start every worker process now (each warms up in its initializer)."""
-        for _ in range(self._settings.workers):
-            self._executor.submit(ping)
-
     def submit(self, task_id: str, fn, args: tuple, kwargs: dict):
-        try:
-            return self._executor.submit(run_task, task_id, fn, args, kwargs)
-        except BrokenProcessPool:
-            log.warning("worker pool broken (a worker died); starting a new one")
-            self._executor.shutdown(wait=False, cancel_futures=True)
-            self._executor = self._new_executor()
-            return self._executor.submit(run_task, task_id, fn, args, kwargs)
+        return self._pool.submit(task_id, fn, args, kwargs)
 
     def cancel(self, task_id: str, future) -> None:
-        if not future.cancel():
-            try:
-                self._cancelled[task_id] = True
-            except (OSError, EOFError):  # the Manager process died: the task runs its course
-                log.warning("cannot cancel task %s: the cancellation manager is gone", task_id)
+        self._pool.cancel(task_id, future)
 
     def forget(self, task_id: str) -> None:
-        try:
-            self._cancelled.pop(task_id, None)
-        except (OSError, EOFError):
-            pass
+        pass
+
+    def state(self) -> dict:
+        """Workers alive and ready (warmed up), tasks running and queued."""
+        return self._pool.state()
 
     def close(self) -> None:
-        self._executor.shutdown(wait=True, cancel_futures=True)
-        self._events.put(None)
-        self._drain.join(timeout=5)
-        self._events.close()
-        self._events.join_thread()
-        self._manager.shutdown()
+        self._pool.close()
 
 
 class DaskBackend:
@@ -141,14 +93,28 @@ class DaskBackend:
             if event is not None:
                 on_event(*event)
 
-    def warm(self) -> None:
-        pass
-
     def submit(self, task_id: str, fn, args: tuple, kwargs: dict):
         reporter = DaskReporter(self._queue_name)
         return self._client.submit(
             run_task, task_id, fn, args, kwargs, reporter, key=f"uavplan-{task_id}", pure=False
         )
+
+    def state(self) -> dict:
+        """The cluster as its scheduler sees it (blocking: call it in a thread)."""
+        try:
+            workers = self._client.scheduler_info(n_workers=-1)["workers"].values()
+            tasks = self._client.processing()
+        except Exception as err:  # the scheduler is unreachable
+            log.warning("dask scheduler unreachable: %s: %s", type(err).__name__, err)
+            return {"workers_alive": 0, "workers_ready": 0, "running": 0, "queued": 0}
+        threads = sum(w.get("nthreads", 1) for w in workers)
+        return {
+            "workers_alive": len(workers),
+            "workers_ready": len(workers) if self._client.status == "running" else 0,
+            "threads": threads,
+            "running": sum(len(keys) for keys in tasks.values()),
+            "queued": 0,
+        }
 
     def cancel(self, task_id: str, future) -> None:
         from distributed import Event
@@ -188,12 +154,21 @@ class TaskPool:
     def backend_name(self) -> str:
         return self._backend.name if self._backend else "none"
 
+    async def state(self) -> dict:
+        """The backend's live state; no workers ready when it has not started or has closed."""
+        backend = self._backend
+        if backend is None:
+            return {"workers_alive": 0, "workers_ready": 0, "running": 0, "queued": 0}
+        try:
+            return await asyncio.wait_for(asyncio.to_thread(backend.state), HEALTH_TIMEOUT_S)
+        except TimeoutError:
+            return {"workers_alive": 0, "workers_ready": 0, "running": 0, "queued": 0}
+
     async def start(self) -> None:
         self._loop = asyncio.get_running_loop()
         backend = DaskBackend if self.settings.dask_address else LocalBackend
         # in a thread: process start-up blocks, and a Dask client must own its own loop
         self._backend = await asyncio.to_thread(backend, self.settings, self._on_event)
-        self._backend.warm()
 
     async def close(self) -> None:
         backend, self._backend = self._backend, None
@@ -255,8 +230,8 @@ class TaskPool:
             result.set_exception(TaskCancelled(task_id))
             return
         err = future.exception()
-        if isinstance(err, BrokenProcessPool):
-            err = WorkerLost("a worker process died while running the task")
+        if type(err).__name__ == "KilledWorker":  # Dask gave up on a task that kills workers
+            err = WorkerLost(f"the task's Dask workers died: {err}")
         if err is not None:
             result.set_exception(err)
         else:

@@ -11,10 +11,13 @@ from planner.geo import Origin
 from planner.mission import DEFAULT_MAX_ITEMS, END_ACTIONS
 from planner.optimizers import ALGORITHMS
 from planner.plandoc import PlanDocument
-from planner.scenario import Bounds, Scenario
+from planner.scenario import Bounds, Finite, Scenario
 
 Algorithm = Literal[tuple(ALGORITHMS)]  # type: ignore[valid-type]
 JobState = Literal["queued", "running", "done", "failed", "cancelled"]
+
+
+MAX_FE = 10**9  # the schema's bound; UAVPLAN_MAX_FE is the service's own, lower one
 
 
 class PlanRequest(BaseModel):
@@ -25,7 +28,9 @@ class PlanRequest(BaseModel):
     scenario: Scenario
     algorithm: Algorithm = "gbso-cr"
     seed: int = Field(1, ge=0, lt=2**63)
-    max_fe: int = Field(20000, ge=1, description="function evaluations; the service caps it")
+    max_fe: int = Field(
+        20000, ge=1, le=MAX_FE, description="function evaluations; UAVPLAN_MAX_FE caps it lower"
+    )
     init: Literal["routes", "random"] = Field(
         "routes",
         description="initial population: seeded from the route stage's corridor (its FEs "
@@ -42,7 +47,7 @@ class ExperimentRequest(BaseModel):
     scenario: Scenario
     algorithms: list[Algorithm] = Field(default_factory=lambda: list(ALGORITHMS), min_length=1)
     runs: int = Field(25, ge=1, le=1000, description="seeds 1..runs for every algorithm")
-    max_fe: int = Field(20000, ge=1)
+    max_fe: int = Field(20000, ge=1, le=MAX_FE)
 
     @field_validator("algorithms")
     @classmethod
@@ -88,8 +93,10 @@ class ExportRequest(BaseModel):
     force: bool = Field(
         False, description="export an infeasible plan anyway (refused with 409 otherwise)"
     )
-    tolerance_m: float | None = Field(None, gt=0, description="max deviation from the spline")
-    acceptance_radius_m: float | None = Field(None, gt=0)
+    tolerance_m: float | None = Field(
+        None, gt=0, le=10_000, description="max deviation from the spline"
+    )
+    acceptance_radius_m: float | None = Field(None, gt=0, le=10_000)
     max_items: int = Field(DEFAULT_MAX_ITEMS, ge=1, le=100_000)
     end: Literal[END_ACTIONS] = "loiter"  # type: ignore[valid-type]
     aircraft: str | None = Field(None, description="profile giving the cruise speed")
@@ -98,7 +105,7 @@ class ExportRequest(BaseModel):
 
 
 MAX_GEODETIC_POINTS = 10_000
-LocalPoint = tuple[float, float]
+LocalPoint = tuple[Finite, Finite]
 
 
 class GeodeticRequest(BaseModel):
@@ -139,11 +146,22 @@ class ScenarioList(BaseModel):
 
 
 class Health(BaseModel):
-    status: Literal["ok"]
+    """The pool's live state. ``ok``: every worker is up; ``degraded``: some are (plans still
+    succeed, on fewer workers, while the others are replaced); ``unavailable`` (503): none is,
+    so a plan would not run now."""
+
+    status: Literal["ok", "degraded", "unavailable"]
     backend: str
-    workers: int
-    capacity: int
-    in_flight: int
+    workers: int = Field(description="worker processes (or Dask workers) configured or known")
+    workers_alive: int = Field(description="worker processes running")
+    workers_ready: int = Field(description="workers started, warmed up and taking tasks")
+    workers_replaced: int = Field(0, description="workers that died and were replaced so far")
+    capacity: int = Field(description="tasks admitted at once: workers + queue")
+    in_flight: int = Field(description="tasks admitted and not finished")
+    running: int
+    queued: int
+    jobs: int = Field(description="job records held")
+    jobs_unfinished: int
 
 
 class JobCreated(BaseModel):
@@ -195,7 +213,9 @@ def _error(description: str, model=ErrorMessage, headers: dict | None = None) ->
 
 UNAUTHORIZED = {401: _error("missing or wrong API key (only when UAVPLAN_API_KEY is set)")}
 BODY_RESPONSES = {
+    408: _error("the body did not arrive within UAVPLAN_BODY_TIMEOUT_S"),
     413: _error("the body is larger than UAVPLAN_MAX_BODY_BYTES"),
+    415: _error("the body was not sent as Content-Type application/json"),
     422: _error("invalid input; each entry names its field", ValidationFailure),
 }
 RETRY_AFTER = {"Retry-After": {"description": "seconds to wait", "schema": {"type": "integer"}}}

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from pydantic import Field
+from pydantic import Field, field_validator
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
 
@@ -29,3 +29,32 @@ class Settings(BaseSettings):
     api_key: str | None = Field(None, description="if set, every endpoint but /health needs it")
     dask_address: str | None = Field(None, description="run tasks on this Dask scheduler instead")
     warm_up: bool = Field(True, description="plan a tiny path in each worker at start (JIT)")
+    header_timeout_s: float = Field(
+        10.0, gt=0, le=3600, description="a request's line and headers must arrive within this"
+    )
+    body_timeout_s: float = Field(
+        30.0, gt=0, le=3600, description="a request's body must arrive within this (else 408)"
+    )
+    shutdown_timeout_s: float = Field(
+        15.0,
+        gt=0,
+        le=3600,
+        description="on SIGTERM, in-flight requests get this long to finish; then the rest is "
+        "cancelled and the process exits (a couple of seconds later at most)",
+    )
+    scenario_cache_bytes: int = Field(
+        64 << 20, ge=0, description="validated scenarios kept in the server, in bytes"
+    )
+    terrain_cache_bytes: int = Field(
+        96 << 20, ge=0, description="rasterised terrains kept in each worker, in bytes"
+    )
+    parse_concurrency: int = Field(
+        2, ge=1, description="request bodies validated at once (each may rasterise a terrain)"
+    )
+
+    @field_validator("api_key")
+    @classmethod
+    def _not_empty(cls, key: str | None) -> str | None:
+        if key is not None and not key.strip():
+            raise ValueError("is empty; unset it to turn authentication off")
+        return key

@@ -3,18 +3,19 @@ against their response model in the worker so the event loop only forwards them.
 
 from __future__ import annotations
 
+import hashlib
 import json
-from collections import OrderedDict
 
 from pydantic import ValidationError
 
 from planner.errors import UserError
 from planner.planning import make_plan
 from planner.scenario import Scenario
+from service.caches import ByteBudgetCache
 from service.schemas import PlanResponse
 
-TERRAIN_CACHE_SIZE = 8
-_terrain_maps: OrderedDict = OrderedDict()  # per worker process
+# per worker process; its budget is set from UAVPLAN_TERRAIN_CACHE_BYTES when the worker starts
+terrain_cache = ByteBudgetCache(96 << 20)
 
 
 def lean(scenario: Scenario) -> Scenario:
@@ -26,14 +27,12 @@ def lean(scenario: Scenario) -> Scenario:
 
 
 def _with_terrain(scenario: Scenario) -> Scenario:
-    key = scenario.model_dump_json(include={"bounds", "terrain"})
-    if key in _terrain_maps:
-        _terrain_maps.move_to_end(key)
-        scenario.__dict__["terrain_map"] = _terrain_maps[key]
+    terrain_json = scenario.model_dump_json(include={"bounds", "terrain"}).encode()
+    key = hashlib.sha256(terrain_json).hexdigest()  # a grid's JSON would be a 1 MB key
+    if (terrain := terrain_cache.get(key)) is not None:
+        scenario.__dict__["terrain_map"] = terrain
     else:
-        _terrain_maps[key] = scenario.terrain_map
-        while len(_terrain_maps) > TERRAIN_CACHE_SIZE:
-            _terrain_maps.popitem(last=False)
+        terrain_cache.put(key, scenario.terrain_map)
     return scenario
 
 

@@ -7,11 +7,11 @@ Cancellation is cooperative: a running task stops at its next ``progress`` call.
 from __future__ import annotations
 
 import logging
+import signal
 import time
 
 PROGRESS_INTERVAL_S = 0.2
 
-_reporter = None  # set in each local worker process by init_worker
 log = logging.getLogger("uavplan.worker")
 
 
@@ -19,18 +19,29 @@ class TaskCancelled(Exception):
     """The server withdrew the task."""
 
 
-class LocalReporter:
-    """Events go back on a multiprocessing queue; cancellations arrive in a Manager dict."""
+class PipeReporter:
+    """A local worker's events go up its pipe; a cancellation comes down it, read at the
+    task's progress reports (anything else that arrives meanwhile waits its turn)."""
 
-    def __init__(self, events, cancelled):
-        self.events = events
-        self.cancelled = cancelled
+    def __init__(self, conn):
+        self.conn = conn
+        self.cancelled: set[str] = set()
+        self.pending: list = []
 
     def send(self, task_id: str, kind: str, payload=None) -> None:
-        self.events.put((task_id, kind, payload))
+        self.conn.send(("event", task_id, kind, payload))
 
     def is_cancelled(self, task_id: str) -> bool:
+        while self.conn.poll(0):
+            message = self.conn.recv()
+            if message[0] == "cancel":
+                self.cancelled.add(message[1])
+            else:
+                self.pending.append(message)
         return task_id in self.cancelled
+
+    def next_message(self):
+        return self.pending.pop(0) if self.pending else self.conn.recv()
 
 
 class DaskReporter:
@@ -54,11 +65,42 @@ def cancel_event_name(task_id: str) -> str:
     return f"uavplan-cancel-{task_id}"
 
 
-def init_worker(reporter, warm_up: bool) -> None:
-    global _reporter
-    _reporter = reporter
+def worker_main(conn, warm_up: bool, terrain_cache_bytes: int) -> None:
+    """A local worker: warm up, say "ready", then run tasks from the pipe until told to stop
+    or the server goes away (the pipe closes)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C reaches the group; the server decides
+    from service import tasks
+
+    tasks.terrain_cache.budget = terrain_cache_bytes
+    reporter = PipeReporter(conn)
     if warm_up:
         _warm_up()
+    try:
+        conn.send(("ready",))
+        while (message := reporter.next_message())[0] != "stop":
+            if message[0] == "run":
+                _answer(conn, _run_one(reporter, *message[1:]))
+    except (EOFError, OSError):  # the server is gone
+        return
+
+
+def _run_one(reporter: PipeReporter, task_id: str, fn, args: tuple, kwargs: dict) -> tuple:
+    try:
+        answer = ("done", task_id, True, run_task(task_id, fn, args, kwargs, reporter))
+    except Exception as err:
+        answer = ("done", task_id, False, err)
+    finally:
+        reporter.cancelled.discard(task_id)
+    return answer
+
+
+def _answer(conn, answer: tuple) -> None:
+    try:
+        conn.send(answer)  # pickled whole before anything is written
+    except (EOFError, OSError):
+        raise
+    except Exception as err:  # an error that does not pickle still comes back, as its text
+        conn.send(("done", answer[1], False, RuntimeError(f"{type(err).__name__}: {err}")))
 
 
 def _warm_up() -> None:
@@ -76,9 +118,8 @@ def ping() -> bool:
     return True
 
 
-def run_task(task_id: str, fn, args: tuple, kwargs: dict, reporter=None):
+def run_task(task_id: str, fn, args: tuple, kwargs: dict, reporter):
     """Call ``fn(*args, progress=..., **kwargs)``, reporting start and (throttled) progress."""
-    reporter = reporter or _reporter
     if reporter.is_cancelled(task_id):
         raise TaskCancelled(task_id)
     reporter.send(task_id, "running")

@@ -1,4 +1,5 @@
 import json
+from urllib.parse import quote
 
 from fastapi import APIRouter, HTTPException, Request, Response
 
@@ -73,7 +74,15 @@ async def export(request: Request) -> Response:
         return Response(status_code=499)
     content, media_type, filename, notes = answer
     headers = {
-        "Content-Disposition": f'attachment; filename="{filename}"',
+        "Content-Disposition": attachment(filename),
         NOTES_HEADER: json.dumps(notes),  # ensure_ascii: a header must be ASCII
     }
     return Response(content, media_type=media_type, headers=headers)
+
+
+def attachment(filename: str) -> str:
+    """RFC 6266: ``filename*`` (RFC 5987, UTF-8) for any name, after a plain ``filename`` of
+    its ASCII-safe form for clients that know only that."""
+    fallback = "".join(c if " " <= c <= "~" and c not in '"\\%' else "_" for c in filename)
+    encoded = quote(filename, safe="!#$&+-.^_`|~")
+    return f"attachment; filename=\"{fallback}\"; filename*=UTF-8''{encoded}"

@@ -22,6 +22,8 @@ async def index() -> FileResponse:
 
 @router.api_route("/static/{name:path}", methods=["GET", "HEAD"])
 async def static_file(name: str) -> FileResponse:
+    if any(c < " " or c == "\x7f" for c in name):  # a NUL would make the path an error
+        raise NotFound("no such static file")
     path = (STATIC / name).resolve()
     if not path.is_relative_to(STATIC) or not path.is_file():
         raise NotFound(f"no static file {name!r}")

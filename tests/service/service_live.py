@@ -57,7 +57,8 @@ def running_server(tmp_path: Path, **settings):
             proc.wait()
     text = server.log_text()
     assert "Traceback" not in text, f"server logged a traceback:\n{text[-4000:]}"
-    assert not re.search(r'" 50[0-3] ', text), f"server answered 500-503:\n{text[-4000:]}"
+    answers = [line for line in text.splitlines() if "GET /health " not in line]  # 503: honest
+    assert not re.search(r'" 50[0-3] ', "\n".join(answers)), f"answered 500-503:\n{text[-4000:]}"
 
 
 def _wait_healthy(server: Server, timeout_s: float = 60.0) -> None:

@@ -29,13 +29,12 @@ def test_client_that_hangs_up_frees_its_worker(client, server, paper_scenario):
 
 
 def _worker_processes(server_pid: int) -> list[psutil.Process]:
-    """The pool's workers: spawned children of the server, less the Manager (spawned first)."""
-    spawned = [
+    """The pool's workers: the server's spawned children (the resource tracker is not one)."""
+    return [
         p
         for p in psutil.Process(server_pid).children()
         if any("spawn_main" in part for part in p.cmdline())
     ]
-    return sorted(spawned, key=lambda p: p.create_time())[1:]
 
 
 def test_killed_worker_fails_its_job_and_the_pool_recovers(client, server, paper_scenario):
