@@ -10,7 +10,12 @@ from fastapi import FastAPI
 
 from service.errors import install_error_handlers
 from service.jobs import JobStore
-from service.middleware import ApiKeyMiddleware, BodyGuardMiddleware, MethodsMiddleware
+from service.middleware import (
+    ApiKeyMiddleware,
+    BodyGuardMiddleware,
+    MethodsMiddleware,
+    ShutdownMiddleware,
+)
 from service.parsing import ScenarioCache
 from service.pool import TaskPool
 from service.routes import export, geodetic, health, jobs, plan, scenarios, ui
@@ -72,9 +77,10 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.add_middleware(
         BodyGuardMiddleware, limit=settings.max_body_bytes, timeout_s=settings.body_timeout_s
     )
-    app.add_middleware(MethodsMiddleware, router=app.router)
+    app.add_middleware(MethodsMiddleware, openapi=lambda: app.openapi())
     if settings.api_key:
-        app.add_middleware(ApiKeyMiddleware, api_key=settings.api_key)  # outermost: first
+        app.add_middleware(ApiKeyMiddleware, api_key=settings.api_key)
+    app.add_middleware(ShutdownMiddleware)  # outermost: first
     _extend_openapi(
         app,
         [PlanRequest, ExportRequest, ValidateRequest, ExperimentRequest, GeodeticRequest],

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import copy
 
 from pydantic import ValidationError
 
@@ -27,8 +28,15 @@ def serve_command(args: argparse.Namespace) -> int:
         raise UserError(f"settings: {problems}") from None
     if not 0 < args.port < 65536:
         raise UserError(f"--port: {args.port} is not a TCP port")
+    log_config = copy.deepcopy(uvicorn.config.LOGGING_CONFIG)  # and the service's own lines
+    log_config["loggers"]["uavplan"] = {
+        "handlers": ["default"],
+        "level": "INFO",
+        "propagate": False,
+    }
     uvicorn.run(
         create_app(settings),
+        log_config=log_config,
         host=args.host,
         port=args.port,
         log_level="info",

@@ -3,12 +3,16 @@
 from __future__ import annotations
 
 import asyncio
+import contextlib
 import hmac
+import logging
+import re
 
 from starlette.responses import Response
-from starlette.routing import Match
 
 from service.errors import CLOSE, BodyTimeout, BodyTooLarge, message
+
+log = logging.getLogger("uavplan.service")
 
 # /health for load balancers; the page and its assets hold no data (their API calls need the key)
 OPEN_PATHS = frozenset({"/health", "/"})
@@ -77,31 +81,34 @@ class BodyGuardMiddleware:
 
 
 class MethodsMiddleware:
-    """OPTIONS and HEAD as HTTP says (RFC 9110 9.3.2, 9.3.7): OPTIONS on a route answers 204
-    with ``Allow`` naming every method of every route at that path; HEAD is GET without the
-    body; a method a path does not have is 405 with the same complete ``Allow``."""
+    """OPTIONS and HEAD as HTTP says (RFC 9110 9.3.2, 9.3.7) on the API's paths: OPTIONS
+    answers 204 with ``Allow`` naming every method the path has (FastAPI's own 405 names
+    only the first route's); HEAD is GET without the body; a method the path lacks is 405
+    with the complete ``Allow``. The paths and methods are the OpenAPI document's."""
 
-    def __init__(self, app, router):
+    def __init__(self, app, openapi):
         self.app = app
-        self.router = router
+        self.openapi = openapi
+        self._paths: list[tuple[re.Pattern, set[str]]] | None = None
 
-    def allowed(self, scope) -> set[str]:
-        methods: set[str] = set()
-        probe = {**scope, "method": "GET"}
-        for route in self.router.routes:
-            route_methods = getattr(route, "methods", None)
-            if route_methods and route.matches(probe)[0] != Match.NONE:
-                methods |= route_methods
-        if "GET" in methods:
-            methods.add("HEAD")
-        return methods | {"OPTIONS"} if methods else methods
+    def allowed(self, path: str) -> set[str]:
+        if self._paths is None:
+            self._paths = [
+                (re.compile("^" + re.sub(r"\{[^/}]+\}", "[^/]+", template) + "$"), set(ops))
+                for template, ops in self.openapi()["paths"].items()
+            ]
+        for pattern, ops in self._paths:
+            if pattern.match(path):
+                methods = {m.upper() for m in ops} | {"OPTIONS"}
+                return methods | {"HEAD"} if "GET" in methods else methods
+        return set()
 
     async def __call__(self, scope, receive, send):
         if scope["type"] != "http":
             return await self.app(scope, receive, send)
-        method, allowed = scope["method"], self.allowed(scope)
+        method, allowed = scope["method"], self.allowed(scope["path"])
         if not allowed or (method in allowed and method not in ("OPTIONS", "HEAD")):
-            return await self.app(scope, receive, send)  # unknown paths: 404 as usual
+            return await self.app(scope, receive, send)  # other paths: as Starlette does
         allow = {"Allow": ", ".join(sorted(allowed))}
         if method == "OPTIONS":
             return await Response(status_code=204, headers=allow)(scope, receive, send)
@@ -115,3 +122,31 @@ class MethodsMiddleware:
             await send(msg)
 
         return await self.app({**scope, "method": "GET"}, receive, no_body)
+
+
+class ShutdownMiddleware:
+    """A request still running when the graceful shutdown window ends is cancelled by
+    uvicorn; it answers 503 (when nothing was sent yet) instead of dying with a traceback."""
+
+    def __init__(self, app):
+        self.app = app
+
+    async def __call__(self, scope, receive, send):
+        if scope["type"] != "http":
+            return await self.app(scope, receive, send)
+        started = False
+
+        async def tracking_send(msg):
+            nonlocal started
+            started = started or msg["type"] == "http.response.start"
+            await send(msg)
+
+        try:
+            await self.app(scope, receive, tracking_send)
+        except asyncio.CancelledError:
+            log.info("%s %s cut off by the shutdown", scope["method"], scope["path"])
+            if not started:
+                headers = {"Retry-After": "5", **CLOSE}
+                answer = message(503, "the server is shutting down; retry", headers)
+                with contextlib.suppress(Exception):
+                    await answer(scope, receive, send)

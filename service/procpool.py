@@ -3,8 +3,10 @@
 Each worker is a spawned process joined to the server by its own pipe, which carries the task
 to the worker and its events, result or error back. One monitor thread owns every pipe: it
 hands queued tasks to idle workers, forwards events, and notices a dead worker (its process
-sentinel fires, or its pipe closes). A dead worker fails only the task it held (``WorkerLost``)
-and is replaced at once; the other workers and the queue are untouched. Cancelling a running
+sentinel fires, or its pipe closes) and replaces it at once; the other workers and the queue
+are untouched. The task the dead worker held is retried once, first in the queue; if its
+second worker dies too it fails with ``WorkerLost`` (a task that kills workers, by running out
+of memory say, should not take the whole pool down one worker after another). Cancelling a running
 task is a message down its worker's pipe, read at the task's next progress report. There is
 no shared state besides the pipes: no Manager process, no shared semaphores. The spawn
 context's resource tracker is checked every second and relaunched if it died.
@@ -45,6 +47,8 @@ class _Task:
     args: tuple
     kwargs: dict
     future: Future = field(default_factory=Future)
+    tries: int = 0
+    cancelled: bool = False
 
 
 @dataclass
@@ -53,6 +57,12 @@ class _Worker:
     conn: object
     ready: bool = False
     task: _Task | None = None
+    started: float = field(default_factory=time.monotonic)
+
+
+def _withdraw(task: _Task) -> None:
+    if not task.future.cancel() and not task.future.done():  # a retry's future is running
+        task.future.set_exception(TaskCancelled(task.task_id))
 
 
 class ProcessPool:
@@ -90,7 +100,7 @@ class ProcessPool:
             for task in self._queue:
                 if task.task_id == task_id:
                     self._queue.remove(task)
-                    task.future.cancel()
+                    _withdraw(task)
                     return
             self._cancels.append(task_id)
         self._wake()
@@ -113,7 +123,7 @@ class ProcessPool:
             self._closing = True
             queued, self._queue = list(self._queue), deque()
         for task in queued:
-            task.future.cancel()
+            _withdraw(task)
         self._wake()
         self._thread.join(timeout=grace_s + 5)
         deadline = time.monotonic() + grace_s
@@ -186,6 +196,7 @@ class ProcessPool:
             wanted, self._cancels = set(self._cancels), deque()
         for w in self._workers:
             if w.task is not None and w.task.task_id in wanted:
+                w.task.cancelled = True
                 self._send(w, ("cancel", w.task.task_id))
 
     def _dispatch(self) -> None:
@@ -196,7 +207,7 @@ class ProcessPool:
                 if not self._queue:
                     return
                 task = self._queue.popleft()
-            if not task.future.set_running_or_notify_cancel():
+            if not (task.future.running() or task.future.set_running_or_notify_cancel()):
                 continue
             w.task = task
             try:
@@ -229,6 +240,8 @@ class ProcessPool:
         kind = message[0]
         if kind == "ready":
             w.ready = True
+            startup = time.monotonic() - w.started
+            log.info("worker %s ready, %.1f s after it was started", w.process.pid, startup)
         elif kind == "event":
             self._on_event(*message[1:])
         elif kind == "done" and w.task is not None and w.task.task_id == message[1]:
@@ -237,22 +250,35 @@ class ProcessPool:
             task.future.set_result(value) if ok else task.future.set_exception(value)
 
     def _bury(self, w: _Worker) -> None:
-        """A worker died: fail the task it held, and let the next round replace it."""
+        """A worker died: retry the task it held once (or fail it), and let the next round
+        replace the worker."""
         w.process.join(timeout=1)
         with self._lock:
             self._workers.remove(w)
             self.replaced += 1
             if not w.ready:
                 self._respawn_at = time.monotonic() + RESPAWN_BACKOFF_S
-        held = f"task {w.task.task_id}" if w.task else "no task"
+        task, w.task = w.task, None
+        w.conn.close()
+        retry = task is not None and task.tries == 0 and not task.cancelled
         log.warning(
             "worker %s died (exit code %s) holding %s; starting a new one",
             w.process.pid,
             w.process.exitcode,
-            held,
+            "no task"
+            if task is None
+            else f"task {task.task_id} ({'retried' if retry else 'failed'})",
         )
-        self._fail(w, WorkerLost("the worker process died while running the task"))
-        w.conn.close()
+        if retry:
+            task.tries += 1
+            with self._lock:
+                self._queue.appendleft(task)
+        elif task is not None and task.cancelled:
+            task.future.set_exception(TaskCancelled(task.task_id))
+        elif task is not None:
+            task.future.set_exception(
+                WorkerLost("the task's worker process died, and so did the one it was retried on")
+            )
 
     @staticmethod
     def _fail(w: _Worker, err: Exception | None) -> None:

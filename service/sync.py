@@ -20,6 +20,9 @@ async def run_for_request(request: Request, what: str, fn, *args, **kwargs):
     gone = asyncio.ensure_future(_client_gone(request))
     try:
         done, _ = await asyncio.wait({future, gone}, timeout=timeout, return_when="FIRST_COMPLETED")
+    except asyncio.CancelledError:  # the shutdown cut this request off
+        pool.cancel(task_id)
+        raise
     finally:
         gone.cancel()
     if future in done:

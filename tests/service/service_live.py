@@ -35,11 +35,14 @@ class Server:
 
 
 @contextmanager
-def running_server(tmp_path: Path, **settings):
-    """Start ``uavplan serve`` with ``UAVPLAN_*`` settings; wait for /health; stop it after."""
+def running_server(tmp_path: Path, allow_503: bool = False, **settings):
+    """Start ``uavplan serve`` with ``UAVPLAN_*`` settings; wait for /health; stop it after.
+    Its log must hold no traceback, and no 500-503 answer but /health's (and 503s at all
+    where ``allow_503``: the shutdown cutting a request off)."""
     port = free_port()
     env = {k: v for k, v in os.environ.items() if not k.startswith("UAVPLAN_")}
     env.update({f"UAVPLAN_{k.upper()}": str(v) for k, v in settings.items()})
+    env["PYTHONUNBUFFERED"] = "1"  # the log is read while the server runs
     log = tmp_path / f"server-{port}.log"
     with log.open("w") as out:
         cmd = [sys.executable, "-m", "uavplan", "serve", "--port", str(port)]
@@ -57,8 +60,9 @@ def running_server(tmp_path: Path, **settings):
             proc.wait()
     text = server.log_text()
     assert "Traceback" not in text, f"server logged a traceback:\n{text[-4000:]}"
-    answers = [line for line in text.splitlines() if "GET /health " not in line]  # 503: honest
-    assert not re.search(r'" 50[0-3] ', "\n".join(answers)), f"answered 500-503:\n{text[-4000:]}"
+    answers = "\n".join(line for line in text.splitlines() if "GET /health " not in line)
+    bad = r'" 50[0-2] ' if allow_503 else r'" 50[0-3] '
+    assert not re.search(bad, answers), f"answered 500-503:\n{text[-4000:]}"
 
 
 def _wait_healthy(server: Server, timeout_s: float = 60.0) -> None:

@@ -31,7 +31,7 @@ def test_export_wpl_is_read_back_by_pymavlink(client, planned, tmp_path):
     assert r.status_code == 200, r.text
     assert r.headers["content-type"].startswith("text/plain")
     assert r.headers["content-disposition"] == (
-        'attachment; filename="paper-table3.waypoints"; filename*=UTF-8\'\'paper-table3.waypoints'
+        "attachment; filename=\"paper-table3.waypoints\"; filename*=UTF-8''paper-table3.waypoints"
     )
     path = tmp_path / "mission.waypoints"
     path.write_text(r.text)

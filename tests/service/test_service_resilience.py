@@ -29,27 +29,52 @@ def test_client_that_hangs_up_frees_its_worker(client, server, paper_scenario):
 
 
 def _worker_processes(server_pid: int) -> list[psutil.Process]:
-    """The pool's workers: the server's spawned children (the resource tracker is not one)."""
-    return [
-        p
-        for p in psutil.Process(server_pid).children()
-        if any("spawn_main" in part for part in p.cmdline())
-    ]
+    """The pool's workers: the server's live spawned children (the resource tracker is not
+    one)."""
+    return [p for p in psutil.Process(server_pid).children() if _kind(p) == "worker"]
 
 
-def test_killed_worker_fails_its_job_and_the_pool_recovers(client, server, paper_scenario):
+def _kind(process: psutil.Process) -> str | None:
+    """worker, tracker (multiprocessing's resource tracker), or None: gone, or a zombie."""
+    try:
+        if process.status() == psutil.STATUS_ZOMBIE:
+            return None
+        command = " ".join(process.cmdline())
+    except psutil.Error:
+        return None
+    if "resource_tracker" in command:
+        return "tracker"
+    return "worker" if "spawn_main" in command else "other"
+
+
+def _wait_health(client, predicate, timeout_s=30.0) -> dict:
+    deadline = time.monotonic() + timeout_s
+    while not predicate(health := client.get("/health").json()):
+        assert time.monotonic() < deadline, f"health never became as wanted: {health}"
+        time.sleep(0.05)
+    return health
+
+
+def test_job_whose_workers_die_twice_fails_and_the_pool_recovers(client, server, paper_scenario):
+    """The first death is retried (transparently), the second fails the job."""
     wait_idle(client)
+    replaced0 = client.get("/health").json()["workers_replaced"]
     job = submit_job(client, paper_scenario, 100000)
-    deadline = time.monotonic() + 30
-    while client.get(f"/jobs/{job['id']}").json()["state"] != "running":
-        assert time.monotonic() < deadline
-        time.sleep(0.01)
-    workers = _worker_processes(server.proc.pid)
-    assert len(workers) == 2
-    for worker in workers:
-        worker.kill()
+    killed: set[int] = set()
+    for _ in range(2):
+        _wait_health(client, lambda h: h["running"] == 1 and h["workers_ready"] == 2)
+        workers = _worker_processes(server.proc.pid)
+        assert not killed & {w.pid for w in workers}  # the replacements, not the dying
+        for worker in workers:
+            worker.kill()
+            killed.add(worker.pid)
+        psutil.wait_procs(workers, timeout=5)
+        noticed = replaced0 + len(killed)
+        _wait_health(client, lambda h: h["workers_replaced"] >= noticed)  # noqa: B023
     status = follow_job(client, job["id"])[1]
-    assert status["state"] == "failed" and "worker process died" in status["error"]
+    assert status["state"] == "failed" and "worker process died" in status["error"], status
+    assert "retried" in status["error"]
     r = client.post("/plan", json={"scenario": paper_scenario, "max_fe": 2000})
     assert r.status_code == 200, r.text
-    assert len(_worker_processes(server.proc.pid)) >= 1
+    health = _wait_health(client, lambda h: h["status"] == "ok")
+    assert health["workers_alive"] == len(_worker_processes(server.proc.pid)) == 2
