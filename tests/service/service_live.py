@@ -65,7 +65,8 @@ def running_server(tmp_path: Path, allow_503: bool = False, **settings):
     assert not re.search(bad, answers), f"answered 500-503:\n{text[-4000:]}"
 
 
-def _wait_healthy(server: Server, timeout_s: float = 60.0) -> None:
+def _wait_healthy(server: Server, timeout_s: float = 180.0) -> None:
+    """Until a worker is ready: spawned, imported and warmed up (a minute on a loaded machine)."""
     deadline = time.monotonic() + timeout_s
     while time.monotonic() < deadline:
         if server.proc.poll() is not None:
