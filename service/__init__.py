@@ -13,12 +13,16 @@ Endpoints (the full contract is ``GET /openapi.json``; ``/docs`` renders it):
 - ``GET /scenarios``, ``GET /scenarios/{name}``, ``GET /health`` (never needs the API key).
 
 Errors: invalid input is 422 with ``detail: [{"loc": ["body", ...field path], "msg", "type"}]``;
-413 for a body over the limit; 429 with ``Retry-After`` when the workers and queue are full; 504
-when a synchronous plan outlasts ``UAVPLAN_REQUEST_TIMEOUT_S`` (the plan is then cancelled);
-401 without the API key when one is set; 503 if a worker process died under the task.
+413 for a body over the limit, 415 for one not sent as application/json, 408 for one too slow
+to arrive; 429 with ``Retry-After`` when the workers and queue are full; 504 when a synchronous
+plan outlasts ``UAVPLAN_REQUEST_TIMEOUT_S`` (the plan is then cancelled); 401 without the API
+key when one is set; 503 when a task's worker died twice (it is retried once), or when the
+shutdown cut the request off.
 
-Work runs in ``UAVPLAN_WORKERS`` spawned processes (or on the Dask scheduler at
-``UAVPLAN_DASK_ADDRESS``); at most ``UAVPLAN_WORKERS + UAVPLAN_QUEUE_SIZE`` tasks are admitted at
-once. Cancellation (DELETE, timeouts, a client hanging up) is cooperative: a running task stops
-at its next progress report, a fraction of a second later. All settings: service.settings.
+Work runs in ``UAVPLAN_WORKERS`` spawned processes that are replaced when they die
+(service.procpool), or on the Dask scheduler at ``UAVPLAN_DASK_ADDRESS``; at most
+``UAVPLAN_WORKERS + UAVPLAN_QUEUE_SIZE`` tasks are admitted at once. ``GET /health`` is their
+live state, 503 while no worker can take a task. Cancellation (DELETE, timeouts, a client
+hanging up) is cooperative: a running task stops at its next progress report, a fraction of a
+second later. All settings: service.settings.
 """

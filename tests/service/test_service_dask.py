@@ -26,7 +26,9 @@ def dask_server(tmp_path_factory):
 
 def test_plans_and_jobs_run_on_the_cluster(dask_server, checker, paper_scenario):
     with make_client(dask_server, checker) as client:
-        assert client.get("/health").json()["backend"] == "dask"
+        health = client.get("/health").json()
+        assert health["backend"] == "dask" and health["status"] == "ok"
+        assert health["workers"] == health["workers_alive"] == health["workers_ready"] == 1
         r = client.post("/plan", json={"scenario": paper_scenario, "max_fe": 5000, "seed": 2})
         assert r.status_code == 200 and r.json()["evaluations"] == 5000
 

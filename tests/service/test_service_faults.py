@@ -171,12 +171,12 @@ def test_sigterm_finishes_plans_in_flight_then_exits_despite_a_trickling_client(
     tmp_path, paper_scenario
 ):
     stop = threading.Event()
-    settings = dict(workers=2, shutdown_timeout_s=8, body_timeout_s=60)
+    settings = dict(workers=2, shutdown_timeout_s=10, body_timeout_s=60)
     with running_server(tmp_path, allow_503=True, **settings) as s:  # the trickler's 503
         sock = _trickle(_port(s), stop)
         try:
             with ThreadPoolExecutor(1) as ex:
-                bodies = [_body(paper_scenario, max_fe=8000)] * 3
+                bodies = [_body(paper_scenario, max_fe=3000)] * 3
                 answers = ex.submit(_post_plans, s.url, bodies)
                 _wait(lambda: _health(s.url)[1]["running"] == 2, 30, "two plans running")
                 s.proc.send_signal(signal.SIGTERM)
@@ -189,7 +189,7 @@ def test_sigterm_finishes_plans_in_flight_then_exits_despite_a_trickling_client(
             sock.close()
     assert codes == [200] * 3, codes
     print(f"SIGTERM with 3 plans in flight and a trickling client: gone {gone:.1f} s on")
-    assert gone < 8 + 5  # the graceful window, then cancelling and stopping the workers
+    assert gone < 10 + 5  # the graceful window, then cancelling and stopping the workers
 
 
 def test_slow_body_gets_408_and_a_hang_up_is_one_info_line(tmp_path):

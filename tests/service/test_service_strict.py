@@ -78,7 +78,8 @@ def test_slow_plan_times_out_with_504_and_frees_the_worker(authed):
     while authed.get("/health").json()["in_flight"]:
         assert time.monotonic() < deadline, "the timed-out plan kept its worker"
         time.sleep(0.05)
-    assert authed.post("/plan", json={"scenario": scenario, "max_fe": 2000}).status_code == 200
+    quick = {"scenario": scenario, "max_fe": 200, "init": "random"}  # well within the 0.5 s
+    assert authed.post("/plan", json=quick).status_code == 200
 
 
 def test_full_pool_answers_429_at_once(authed, strict):
