@@ -4,8 +4,9 @@
 ``PoolFull`` (the service answers 429), so a flood never turns into an unbounded queue. Tasks
 run on a backend with an executor-style interface, ``submit(task_id, fn, args, kwargs)`` ->
 future: ``LocalBackend`` (service.procpool's spawned processes, replaced when they die) or
-``DaskBackend`` (a ``distributed.Client``, chosen by ``UAVPLAN_DASK_ADDRESS``). Both send events ("running",
-"progress") back from the worker; the pool hands them to the task's listener on the loop.
+``DaskBackend`` (a ``distributed.Client``, chosen by ``UAVPLAN_DASK_ADDRESS``). Both send
+events ("running", "progress") back from the worker; the pool hands them to the task's
+listener on the loop.
 """
 
 from __future__ import annotations

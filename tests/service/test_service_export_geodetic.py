@@ -64,7 +64,7 @@ def test_map_formats(client, feasible, fmt, media, suffix):
     r = client.post("/export", json={"plan": feasible, "origin": ORIGIN, "format": fmt})
     assert r.status_code == 200, r.text
     assert r.headers["content-type"].startswith(media)
-    assert r.headers["content-disposition"].endswith(f'{suffix}"')
+    assert f'{suffix}"; filename*=' in r.headers["content-disposition"]
     if fmt == "kml":
         names = [
             el.text for el in ET.fromstring(r.content).iter("{http://www.opengis.net/kml/2.2}name")
