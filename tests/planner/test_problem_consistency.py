@@ -84,10 +84,11 @@ def test_every_algorithms_best_path_on_the_shipped_scenarios(name, algorithm):
 
 def test_best_paths_on_random_scenarios():
     rng = np.random.default_rng(11)
-    for trial in range(6):
+    for trial in range(10):
         scenario = parse_scenario(random_scenario(rng))
         algorithm = sorted(ALGORITHMS)[trial % len(ALGORITHMS)]
-        assert_consistent(make_plan(scenario, algorithm, seed=trial, max_fe=3000))
+        init = ("routes", "random")[trial % 2]
+        assert_consistent(make_plan(scenario, algorithm, seed=trial, max_fe=3000, init=init))
 
 
 def test_random_paths_pay_for_every_circle_they_enter():
