@@ -74,7 +74,7 @@ class PathProblem:
         self._axis = axis / norm if norm > 0 else np.array([1.0, 0.0])
         self.basis = SplineBasis.build(self.n_free + 2, scenario.path.samples)
         self.terrain = scenario.terrain_map
-        self._block_max = block_max(self.terrain.heights, 1 << TERRAIN_SHIFT)
+        self._block_max = block_max(self.terrain.heights, TERRAIN_SHIFT)
         self._by_leg = scenario.path.threat_distance == "segment"
         self._radars = _circles(scenario.radars, weighted=True)
         self._artillery = _circles(scenario.artillery, weighted=True)
@@ -171,12 +171,17 @@ class PathProblem:
         return {k: inside_length(path, c[:, :3]) for k, c in self.threat_circles.items()}
 
 
-def block_max(heights: np.ndarray, block: int) -> np.ndarray:
-    """The highest cell of each ``block`` x ``block`` tile of the map matrix."""
+@numba.njit(cache=True)
+def block_max(heights: np.ndarray, shift: int) -> np.ndarray:
+    """The highest cell of each tile of ``2**shift`` x ``2**shift`` cells of the map matrix."""
     ny, nx = heights.shape
-    pad = np.full((-(-ny // block) * block, -(-nx // block) * block), -np.inf)
-    pad[:ny, :nx] = heights
-    return pad.reshape(pad.shape[0] // block, block, -1, block).max(axis=(1, 3))
+    size = 1 << shift
+    out = np.full(((ny + size - 1) >> shift, (nx + size - 1) >> shift), -np.inf)
+    for j in range(ny):
+        row = out[j >> shift]
+        for i in range(nx):
+            row[i >> shift] = max(row[i >> shift], heights[j, i])
+    return out
 
 
 def _circles(items, weighted: bool) -> np.ndarray:

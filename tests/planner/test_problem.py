@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from planner.errors import UserError
-from planner.problem import TERMS, PathProblem, inside_length
+from planner.problem import TERMS, PathProblem, block_max, inside_length
 from planner.scenario import load_scenario, parse_scenario
 
 from .conftest import flat_scenario
@@ -217,3 +217,16 @@ def test_exposure_is_exact_and_sampling_independent():
     # a climbing segment counts its 3D length
     path = np.array([[-2.0, 0, 0], [2.0, 0, 4.0]])
     assert inside_length(path, circles[:1]) == pytest.approx(2 * math.sqrt(2))
+
+
+def test_tile_maxima_cover_every_cell_of_ragged_edges():
+    rng = np.random.default_rng(8)
+    for ny, nx in ((1, 1), (3, 17), (16, 8), (29, 41)):
+        h = rng.normal(size=(ny, nx))
+        tiles = block_max(h, 3)
+        assert tiles.shape == (-(-ny // 8), -(-nx // 8))
+        for j in range(ny):
+            for i in range(nx):
+                assert tiles[j // 8, i // 8] >= h[j, i]
+        for (tj, ti), top in np.ndenumerate(tiles):
+            assert top == h[8 * tj : 8 * tj + 8, 8 * ti : 8 * ti + 8].max()
