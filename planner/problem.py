@@ -74,7 +74,7 @@ class PathProblem:
         self._axis = axis / norm if norm > 0 else np.array([1.0, 0.0])
         self.basis = SplineBasis.build(self.n_free + 2, scenario.path.samples)
         self.terrain = scenario.terrain_map
-        self._block_max = block_max(self.terrain.heights, TERRAIN_SHIFT)
+        self._tiles = block_max(self.terrain.heights, TERRAIN_SHIFT)
         self._by_leg = scenario.path.threat_distance == "segment"
         self._radars = _circles(scenario.radars, weighted=True)
         self._artillery = _circles(scenario.artillery, weighted=True)
@@ -134,7 +134,7 @@ class PathProblem:
 
     def _kernel(self, curve: np.ndarray, samples: int) -> np.ndarray:
         t = self.terrain
-        grid = t.heights, t.x0, t.y0, t.cell, self._block_max, TERRAIN_SHIFT
+        grid = t.heights, t.x0, t.y0, t.cell, self._tiles, TERRAIN_SHIFT
         limits = self._radars, self._artillery, self._no_fly, self._limits
         return _terms_kernel(curve, samples, *grid, *limits, self._by_leg)
 
@@ -226,7 +226,7 @@ def inside_length(path: np.ndarray, circles: np.ndarray) -> float:
 
 @numba.njit(cache=True, fastmath=False)
 def _terms_kernel(
-    curve, N, heights, x0, y0, cell, block_max, shift, radars, artillery, no_fly, limits, by_leg
+    curve, N, heights, x0, y0, cell, tiles, shift, radars, artillery, no_fly, limits, by_leg
 ):
     # curve[i, p] is sample i of individual p; curve[N + i, p] its r', curve[2N + i, p] its r''
     P = curve.shape[1]
@@ -274,7 +274,7 @@ def _terms_kernel(
             top = -math.inf
             for bj in range(min(cj, cf) >> shift, (max(cj, cf) >> shift) + 1):
                 for bi in range(min(ci, ce) >> shift, (max(ci, ce) >> shift) + 1):
-                    top = max(top, block_max[bj, bi])
+                    top = max(top, tiles[bj, bi])
             if not min(z, ez) >= top + h_min:
                 depth = _leg_terrain_depth(x, y, z, sx, sy, sz, ci, cj, heights, x0, y0, cell)
                 if not depth + h_min <= 0:  # NaN passes on
