@@ -5,7 +5,8 @@ python benchmarks/validator_wind.py --valley   # the valley plan only (seconds, 
 
 Each plan is the CLI's default (``uavplan plan SCENARIO``: GBSO-CR, seed 1, the default budget;
 the valley planned with the Aerosonde's limits), flown in still air and in 10 and 20 m/s from
-the west (a headwind for the paper plan's first half) and from the north, with light turbulence.
+the west (a tailwind: both plans run east) and from the north (a crosswind), with light
+turbulence.
 """
 
 from __future__ import annotations
