@@ -14,6 +14,7 @@ import ctypes
 import math
 import os
 import sys
+import threading
 from contextlib import contextmanager
 from dataclasses import dataclass
 
@@ -216,24 +217,50 @@ def _no_output_files(fdm) -> None:
     fdm.disable_output()
 
 
+_QUIET = {"depth": 0, "active": False, "saved": None, "python": None}
+_QUIET_LOCK = threading.Lock()
+
+
 @contextmanager
 def quiet_stdout():
     """JSBSim prints some messages (a failed trim, an engine that will not start) with C++'s
     ``std::cout``, whatever its debug level: stdout is for the report alone, so file descriptor 1
-    points at the null device meanwhile."""
-    sys.stdout.flush()
-    saved, python_stdout = os.dup(1), sys.stdout
-    null = os.open(os.devnull, os.O_WRONLY)
+    points at the null device meanwhile.  Nested and concurrent uses (flights in threads of one
+    process, as a Dask worker runs them) share one redirection: the last to leave restores."""
+    with _QUIET_LOCK:
+        if _QUIET["depth"] == 0:
+            _QUIET["active"] = _silence()
+        _QUIET["depth"] += 1
     try:
-        os.dup2(null, 1)
-        with open(os.devnull, "w") as sys.stdout:  # where the jsbsim module's own prints go
-            yield
+        yield
     finally:
-        sys.stdout = python_stdout
-        _flush_native_stdout()
-        os.dup2(saved, 1)
-        os.close(saved)
-        os.close(null)
+        with _QUIET_LOCK:
+            _QUIET["depth"] -= 1
+            if _QUIET["depth"] == 0 and _QUIET["active"]:
+                _restore()
+
+
+def _silence() -> bool:
+    if sys.stdout is not None:
+        sys.stdout.flush()
+    try:
+        saved = os.dup(1)
+    except OSError:  # no stdout at all: nothing to protect
+        return False
+    null = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(null, 1)
+    os.close(null)
+    _QUIET["saved"], _QUIET["python"] = saved, sys.stdout
+    sys.stdout = open(os.devnull, "w")  # where the jsbsim module's own prints go
+    return True
+
+
+def _restore() -> None:
+    sys.stdout.close()
+    sys.stdout = _QUIET["python"]
+    _flush_native_stdout()
+    os.dup2(_QUIET["saved"], 1)
+    os.close(_QUIET["saved"])
 
 
 def _flush_native_stdout() -> None:
