@@ -165,7 +165,7 @@ def _path_demands(profile, ref: ReferencePath, d, origin_alt, unit) -> list[dict
 
     gs = np.maximum(along("ground_speed_true", cruise), 1.0)
     tas = np.maximum(along("airspeed", cruise), 1.0)
-    limits = limits_at(profile, ref.points[:, 2] + origin_alt)
+    limits = limits_at(profile, along("z", ref.points[:, 2]) + origin_alt)  # at the height flown
     radius_ok = limits["min_turn_radius_m"] * (gs / tas) ** 2 * (1 - RADIUS_SLACK)
     climb_ok = np.degrees(np.arctan(tas * np.sin(np.radians(limits["max_climb_deg"])) / gs))
     dive_ok = np.degrees(np.arctan(tas * np.sin(np.radians(limits["max_dive_deg"])) / gs))
