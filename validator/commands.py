@@ -65,6 +65,19 @@ def aircraft_command(args) -> int:
         f"{probed['dive']['airspeed_mps']} m/s)"
     )
     print(f"  probed at {probed['altitude_m']} m above MSL with JSBSim {probed['jsbsim_version']}")
+    stored = profile.get("probed") or {}
+    for row in stored.get("envelope", []):
+        print(
+            f"  envelope {row['altitude_m']:>6.0f} m: R_min {row['min_turn_radius_m']} m, climb "
+            f"{row['max_climb_deg']} deg ({row['climb_rate_fpm']} ft/min), dive "
+            f"{row['max_dive_deg']} deg (stored; benchmarks/aircraft_probe.py re-flies it)"
+        )
+    if "book_climb" in stored:
+        book = stored["book_climb"]
+        print(
+            f"  against the book: {book['rate_fpm']} ft/min at {book['airspeed_mps']} m/s, sea "
+            f"level, the book {book['book_rate_fpm']} ft/min ({book['error_pct']:+.1f} %)"
+        )
     return 0
 
 

@@ -79,6 +79,7 @@ def test_aircraft_text_and_unknown(capsys):
     assert main(["aircraft", "c172x"]) == 0
     text = capsys.readouterr().out
     assert "V^2/(g tan phi)" in text and "max climb" in text
+    assert text.count("envelope") == 3 and "against the book" in text
     assert main(["aircraft", "nope"]) == 2
     one_line_error(capsys, "nope")
 
