@@ -137,6 +137,11 @@ class ValidateRequest(BaseModel):
     wind_from_deg: float = Field(0.0, ge=0, le=360, description="true, where the wind blows from")
     wind_speed_ms: float = Field(0.0, ge=0, le=40, description="steady wind, m/s")
     turbulence: Literal["none", "light", "moderate", "severe"] = "none"
+    mission: bool = Field(
+        False,
+        description="fly the exported mission (default export options, at origin) leg by leg, "
+        "as an autopilot does, instead of the spline",
+    )
 
     _aircraft = field_validator("aircraft")(_known_aircraft)
 

@@ -60,16 +60,24 @@ def lean_plan(plan):
     return plan.model_copy(update={"scenario": lean(plan.scenario)})
 
 
-def validate_task(plan, *, aircraft: str, origin, conditions=None, progress=None) -> dict:
+def validate_task(
+    plan, *, aircraft: str, origin, conditions=None, mission=False, progress=None
+) -> dict:
+    """The flyability report; with ``mission``, of the mission exported with the default
+    options at ``origin`` (the default origin when none is given), flown leg by leg."""
+    from planner.geo import DEFAULT_ORIGIN
+    from planner.mission import build_mission
     from validator import Conditions, validate_plan
 
     plan = plan.model_copy(update={"scenario": _with_terrain(plan.scenario)})
+    items = build_mission(plan, origin or DEFAULT_ORIGIN).items if mission else None
     report = validate_plan(
         plan,
         aircraft=aircraft,
-        origin=origin,
+        origin=origin or DEFAULT_ORIGIN,
         progress=progress,
         conditions=Conditions(**(conditions or {})),
+        mission=items,
     )
     return json.loads(json.dumps(report))  # plain JSON types, whatever numpy left in it
 

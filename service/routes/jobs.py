@@ -57,6 +57,7 @@ async def submit_validation(request: Request, response: Response) -> dict:
         aircraft=req.aircraft,
         origin=origin,
         conditions=conditions,
+        mission=req.mission,
     )
     return accepted(request, response, job)
 

@@ -105,7 +105,24 @@ def test_validation_job_flies_the_plan(client):
     assert report["aircraft"] == "c172x" and isinstance(report["flyable"], bool)
     assert report["duration_s"] > 30 and len(report["track"]) > 10
     assert report["conditions"] == conditions
+    assert "mission" not in report
     json.dumps(report, allow_nan=False)
+
+
+def test_validation_job_flies_the_exported_mission(client):
+    body = {"plan": _short_flight(), "aircraft": "c172x", "origin": ORIGIN, "mission": True}
+    r = client.post("/jobs/validate", json=body)
+    assert r.status_code == 202, r.text
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline:
+        status = client.get(r.json()["url"]).json()
+        if status["state"] in ("done", "failed", "cancelled"):
+            break
+        time.sleep(0.05)
+    assert status["state"] == "done", status["error"]
+    mission = status["result"]["mission"]
+    assert mission["waypoints"] >= 1 and mission["end_action"] == "loiter"
+    assert mission["acceptance_radius_m"] == 50.0
 
 
 @pytest.mark.parametrize(
@@ -116,6 +133,7 @@ def test_validation_job_flies_the_plan(client):
         ({"wind_speed_ms": 41}, ["body", "wind_speed_ms"]),
         ({"wind_from_deg": -1}, ["body", "wind_from_deg"]),
         ({"turbulence": "storm"}, ["body", "turbulence"]),
+        ({"mission": "yes please"}, ["body", "mission"]),
     ],
 )
 def test_bad_validation_request_is_422(client, edit, loc):
