@@ -142,3 +142,15 @@ def test_stall_ends_the_flight_and_is_named(gentle_plan):
 def test_untrimmable_start_is_a_user_error(gentle_plan):
     with pytest.raises(UserError, match="cannot trim c172x"):
         validate_plan(gentle_plan, "c172x", origin=Origin(47.0, 8.0, 12000.0))
+
+
+def test_steep_climb_at_4000_m_nears_the_stall_angle():
+    """A 12 deg climb: at sea level only beyond the climb; at 4000 m the Aerosonde also pulls its
+    angle of attack within the 2 deg margin of its 14 deg stall."""
+    plan = step_climb_plan(150.0)
+    low = validate_plan(plan, UAV, origin=Origin(47.0, 8.0, 0.0))
+    high = validate_plan(plan, UAV, origin=Origin(47.0, 8.0, 3700.0))
+    assert "climb" in kinds(low) and "stall" not in kinds(low)
+    (stall,) = [v for v in high["violations"] if v["limit"] == "stall"]
+    assert stall["asked"] == 12.0 and 12.0 < stall["achieved"] < 14.0
+    assert 1000 < stall["x"] < 2000  # in the climb
