@@ -42,7 +42,9 @@ whole mission shifts by the difference in ground height, so the vehicle must be 
 planned home.
 
 Refusal.  :func:`export_refusal` says in one line why a plan should not be flown: it is
-infeasible, or the flyability report given with it says not flyable.  The exporters refuse such a
+infeasible, its flown spline enters a no-fly zone or passes below the terrain clearance between
+samples (its ``flown_check``, :mod:`planner.flown`; checked afresh for a document without one),
+or the flyability report given with it says not flyable.  The exporters refuse such a
 plan (:class:`ExportRefused`) unless forced, and a forced export notes the reason.
 
 No-fly zones become exclusion circles (``MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION``, radius in metres).
@@ -325,6 +327,9 @@ def export_refusal(plan: PlanDocument, report: dict | None = None) -> str | None
             + (f": {', '.join(broken)}" if broken else "")
             + ")"
         )
+    flown = flown_refusal(plan)
+    if flown:
+        return flown
     if report is not None:
         flyable = report.get("flyable") if isinstance(report, dict) else None
         if not isinstance(flyable, bool):
@@ -335,6 +340,18 @@ def export_refusal(plan: PlanDocument, report: dict | None = None) -> str | None
             why = ", ".join(limits) or f"ended by {report.get('end', 'unknown')}"
             return f"report: the {report.get('aircraft', 'aircraft')} cannot fly it ({why})"
     return None
+
+
+def flown_refusal(plan: PlanDocument) -> str | None:
+    """The flown spline's breaches of no-fly or terrain (the plan's ``flown_check``, or a fresh
+    dense check for a document written without one), in one line; None when it keeps clear."""
+    from planner.flown import breaches, check_plan  # the cost kernel: only where it is needed
+
+    check = plan.flown_check.model_dump() if plan.flown_check else check_plan(plan)
+    broken = breaches(check, plan.scenario.metres_per_unit, plan.scenario.unit)
+    if not broken:
+        return None
+    return f"plan: its flown spline {' and '.join(broken)} between samples (raise path.samples)"
 
 
 REPORT_START_SLACK = 0.01  # of the bounds' diagonal: the validator's flight begins at the start

@@ -10,6 +10,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 
 from planner.documents import read_json
 from planner.errors import UserError
+from planner.flown import breaches
 from planner.scenario import Scenario, format_validation_error
 
 Finite = Annotated[float, Field(allow_inf_nan=False)]
@@ -68,6 +69,21 @@ class Violation(BaseModel):
     amount: Finite
 
 
+class FlownCheck(BaseModel):
+    """The spline the exporter and validator fly, checked densely (:mod:`planner.flown`): its
+    deepest no-fly intrusion and terrain depth below clearance (0 when clear, worst point in
+    ``*_at``), its exposure, its largest horizontal deviation from ``path``, its dense points."""
+
+    no_fly: Finite = Field(ge=0)
+    no_fly_at: Vec3 | None = None
+    no_fly_zone: int | None = Field(default=None, ge=0)
+    terrain: Finite = Field(ge=0)
+    terrain_at: Vec3 | None = None
+    exposure: Exposure
+    max_deviation: Finite = Field(ge=0)
+    samples: int = Field(ge=2)
+
+
 class PlanDocument(BaseModel):
     model_config = ConfigDict(extra="ignore", allow_inf_nan=False)
 
@@ -88,6 +104,7 @@ class PlanDocument(BaseModel):
     history: list[tuple[float, float, float]]
     init: Literal["routes", "random"] = "random"
     route_stage: RouteStage | None = None
+    flown_check: FlownCheck | None = None  # None in documents written before it existed
 
     @model_validator(mode="after")
     def _path_matches(self) -> PlanDocument:
@@ -111,7 +128,32 @@ def summary(doc: dict) -> str:
     else:
         broken = ", ".join(f"{k} {v:.4g}" for k, v in doc["constraints"].items() if v > 0)
         state = f"INFEASIBLE (violation {doc['violation']:.4g}: {broken})"
-    return f"cost {doc['cost']:.1f} ({terms}), exposure {exposure}, {state}"
+    return f"cost {doc['cost']:.1f} ({terms}), exposure {exposure}, {state}" + flown_warning(doc)
+
+
+def flown_warning(doc: dict) -> str:
+    """``"; WARNING: the flown spline ..."`` when the densely checked spline breaks no-fly or
+    terrain (whatever the samples say); empty otherwise (and for documents without the check)."""
+    breaks = flown_breaches(doc)
+    if not breaks:
+        return ""
+    return (
+        f"; WARNING: the flown spline {' and '.join(breaks)} between samples (raise path.samples)"
+    )
+
+
+def flown_breaches(doc: dict) -> list[str]:
+    """The hard constraints the plan's ``flown_check`` says the flown spline breaks."""
+    check = doc.get("flown_check")
+    if not check:
+        return []
+    sc = doc["scenario"]
+    return breaches(check, 1000.0 if sc["unit"] == "km" else 1.0, sc["unit"])
+
+
+def flown_feasible(doc: dict) -> bool:
+    """Feasible on the samples (the paper's model) and on the flown spline."""
+    return bool(doc["feasible"]) and not flown_breaches(doc)
 
 
 def _figure(value: float) -> str:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from planner.errors import UserError
+from planner.flown import flown_check
 from planner.optimizers import minimize
 from planner.problem import CONSTRAINT_TERMS, COST_TERMS, TERMS, PathProblem
 from planner.routes import seed_run
@@ -71,6 +72,7 @@ def plan_document(problem: PathProblem, result, seeding=None) -> dict:
     x = result.x[None]
     terms = dict(zip(TERMS, problem.terms(x)[0].tolist(), strict=True))
     path = problem.curve(x)[0][0]
+    ctrl = problem.control_points(x)[0]
     return {
         "scenario": problem.scenario.model_dump(mode="json"),
         "algorithm": result.algorithm,
@@ -84,7 +86,8 @@ def plan_document(problem: PathProblem, result, seeding=None) -> dict:
         "exposure": problem.exposure(path),
         "constraints": {k: terms[k] for k in CONSTRAINT_TERMS},
         "violations": find_violations(problem, result.x),
-        "control_points": problem.control_points(x)[0].tolist(),
+        "flown_check": flown_check(problem, ctrl),
+        "control_points": ctrl.tolist(),
         "path": path.tolist(),
         "history": thin_history(result.history).tolist(),
         "init": "random" if seeding is None else "routes",

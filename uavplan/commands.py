@@ -9,7 +9,7 @@ from pathlib import Path
 from planner.errors import UserError
 from planner.experiment import executor_for, parse_algorithms, run_experiment, table5_markdown
 from planner.optimizers import ALGORITHMS
-from planner.plandoc import summary
+from planner.plandoc import flown_feasible, summary
 from planner.planning import make_plan
 from planner.scenario import Scenario, load_scenario
 
@@ -33,7 +33,7 @@ def plan_command(args) -> int:
     blocked = (doc.get("route_stage") or {}).get("blocked")
     if blocked:
         print(f"{scenario.name}: {blocked['message']}", file=sys.stderr)
-    return 0 if doc["feasible"] else 1
+    return 0 if flown_feasible(doc) else 1
 
 
 def experiment_command(args) -> int:

@@ -37,7 +37,11 @@ MISSION_FILE = {
             }
         },
     },
-    409: {"model": ErrorMessage, "description": "the plan is infeasible; force exports it anyway"},
+    409: {
+        "model": ErrorMessage,
+        "description": "the plan is infeasible, or its flown spline enters a no-fly zone or "
+        "passes below the terrain clearance between samples; force exports it anyway",
+    },
 }
 
 
@@ -49,8 +53,8 @@ MISSION_FILE = {
 )
 async def export(request: Request) -> Response:
     """A plan as a MAVLink mission: QGC WPL 110 (``wpl``, text) or QGroundControl ``.plan``; or
-    as KML / GeoJSON of the path, waypoints, threats and zones.  An infeasible plan answers 409
-    unless ``force``."""
+    as KML / GeoJSON of the path, waypoints, threats and zones.  An infeasible plan, or one whose
+    flown spline breaks no-fly or terrain between samples, answers 409 unless ``force``."""
     req = await read_plan_carrier(request, ExportRequest)
     try:
         check_exportable(req.plan, force=req.force)

@@ -1,0 +1,151 @@
+"""The flown curve checked densely: the plan document's ``flown_check``.
+
+The paper's model judges a path on the polyline through its ``samples`` points (cost and
+violation, :mod:`planner.problem`), while the exporter and the validator fly the B-spline its
+control points define.  Between two samples the spline may swing wide of the chord: with few
+samples it can enter a no-fly zone or dip below the terrain clearance the polyline clears.
+This check, run once per plan (never in the optimizer's hot path), samples the spline densely
+and measures on that dense polyline, with the same kernel and terms as the model:
+
+- ``no_fly``: the deepest intrusion into any no-fly zone (radius minus the horizontal distance
+  from the zone's centre to the nearest dense leg), 0 when the curve stays out;
+- ``terrain``: the worst depth below ``terrain + uav.min_clearance`` over every cell a dense leg
+  crosses (the kernel's per-leg terrain term, so it is 0 exactly when the legs clear);
+- ``exposure``: the length flown inside radar and inside artillery circles;
+- ``max_deviation``: the largest horizontal distance from the dense curve to the sample
+  polyline, i.e. how far the flown path strays from the judged one;
+- ``samples``: the number of dense points; ``no_fly_at`` / ``terrain_at``: the worst point
+  ``[x, y, z]`` (null when not broken) and ``no_fly_zone`` the index of the zone entered.
+
+Density.  The dense grid is uniform in the spline parameter with ``max(10 * samples, legs + 1)``
+points, ``legs`` chosen so that no leg is longer than one terrain cell: the speed ``|dr/du|`` of
+a B-spline is bounded by its largest derivative control point (convex hull), so ``legs = ceil(
+max |Q| / cell)`` does it.  The grid is capped at :data:`MAX_DENSE` points (a coarser grid then:
+the report says how many were used).  A dense leg of length at most one cell deviates from the
+spline by at most its sagitta, ``cell^2 / (8 R)`` at turn radius ``R``.
+
+A breach smaller than :data:`TOLERANCE_M` metres is not a breach: an optimised path rests on
+its constraints' boundaries, and a few centimetres of rounding between samples is not an
+intrusion a vehicle could notice.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from planner.path import SplineBasis, clamped_knots
+from planner.problem import TERMS, PathProblem
+from planner.violations import worst_point_on_leg
+
+DENSE_FACTOR = 10
+MAX_DENSE = 100_000
+TOLERANCE_M = 0.01
+_CHUNK = 2_000_000  # dense points x polyline segments per block of the deviation search
+
+
+def dense_count(problem: PathProblem, ctrl: np.ndarray) -> int:
+    """Dense points so that every leg is at most one terrain cell and there are at least
+    ``DENSE_FACTOR`` times the samples, capped at ``MAX_DENSE``."""
+    n_ctrl = len(ctrl)
+    degree = min(3, n_ctrl - 1)
+    knots = clamped_knots(n_ctrl, degree)
+    span = knots[degree + 1 : n_ctrl + degree] - knots[1:n_ctrl]
+    speed = degree * np.linalg.norm(np.diff(ctrl, axis=0), axis=1) / span
+    legs = math.ceil(float(speed.max(initial=0.0)) / problem.terrain.cell)
+    return int(min(max(DENSE_FACTOR * problem.basis.samples, legs + 1), MAX_DENSE))
+
+
+def flown_check(problem: PathProblem, ctrl) -> dict:
+    """The dense check of the spline of control points ``ctrl`` (n_ctrl, 3), start and goal
+    included, against ``problem``'s scenario; the plan document's ``flown_check``."""
+    ctrl = np.asarray(ctrl, dtype=float)
+    n = dense_count(problem, ctrl)
+    dense = SplineBasis.build(len(ctrl), n).values @ ctrl
+    samples = problem.basis.values @ ctrl
+    no_fly, no_fly_at, zone = _no_fly_depth(problem.no_fly_circles, dense)
+    terrain, terrain_at = _terrain_depth(problem, dense)
+    return {
+        "no_fly": no_fly,
+        "no_fly_at": no_fly_at,
+        "no_fly_zone": zone,
+        "terrain": terrain,
+        "terrain_at": terrain_at,
+        "exposure": problem.exposure(dense),
+        "max_deviation": max_deviation(dense[:, :2], samples[:, :2]),
+        "samples": n,
+    }
+
+
+def check_plan(plan) -> dict:
+    """``flown_check`` of a plan document (a :class:`planner.plandoc.PlanDocument`)."""
+    return flown_check(PathProblem(plan.scenario), plan.control_points)
+
+
+def breaches(check: dict, metres_per_unit: float, unit: str) -> list[str]:
+    """The hard constraints the flown curve breaks, one phrase each (empty when none), e.g.
+    ``"enters no_fly_zones[0] by 0.92 km at (150.3, 41.2)"``."""
+    tol = TOLERANCE_M / metres_per_unit
+    out = []
+    if check["no_fly"] > tol:
+        x, y = check["no_fly_at"][:2]
+        out.append(
+            f"enters no_fly_zones[{check['no_fly_zone']}] by {check['no_fly']:.3g} {unit} "
+            f"at ({x:.6g}, {y:.6g})"
+        )
+    if check["terrain"] > tol:
+        x, y, z = check["terrain_at"]
+        out.append(
+            f"passes {check['terrain']:.3g} {unit} below the terrain clearance at "
+            f"({x:.6g}, {y:.6g}, z {z:.4g})"
+        )
+    return out
+
+
+def _no_fly_depth(zones: np.ndarray, dense: np.ndarray):
+    """Deepest intrusion of the dense legs into any zone, its point and the zone's index."""
+    if len(zones) == 0:
+        return 0.0, None, None
+    a, s = dense[:-1, :2], np.diff(dense[:, :2], axis=0)
+    q = (s * s).sum(1)
+    rel = zones[None, :, :2] - a[:, None]  # (legs, zones, 2)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        t = np.where(q[:, None] > 0, (rel * s[:, None]).sum(-1) / q[:, None], 0.0)
+    t = np.clip(t, 0.0, 1.0)
+    depth = zones[None, :, 2] - np.linalg.norm(rel - t[..., None] * s[:, None], axis=-1)
+    leg, k = np.unravel_index(int(np.argmax(depth)), depth.shape)
+    worst = float(depth[leg, k])
+    if not worst > 0:
+        return 0.0, None, None
+    point = dense[leg] + t[leg, k] * (dense[leg + 1] - dense[leg])
+    return worst, point.tolist(), int(k)
+
+
+def _terrain_depth(problem: PathProblem, dense: np.ndarray):
+    """Worst depth of the dense legs below the clearance (the kernel's terrain term of each leg
+    as a path of its own) and its point."""
+    legs = np.stack([dense[:-1], dense[1:]], axis=1)
+    still = np.zeros_like(legs)  # no speed: no curvature on a lone leg
+    depth = problem.sampled_terms(legs, still, still)[:, TERMS.index("terrain")]
+    leg = int(np.argmax(depth))
+    if not depth[leg] > 0:
+        return 0.0, None
+    point = worst_point_on_leg(problem, "terrain", dense[leg], dense[leg + 1])
+    return float(depth[leg]), point.tolist()
+
+
+def max_deviation(curve: np.ndarray, polyline: np.ndarray) -> float:
+    """Largest horizontal distance from the points ``curve`` (M, 2) to the polyline (S, 2)."""
+    a, s = polyline[:-1], np.diff(polyline, axis=0)
+    q = (s * s).sum(1)
+    worst = 0.0
+    step = max(1, _CHUNK // max(len(a), 1))
+    for lo in range(0, len(curve), step):
+        rel = curve[lo : lo + step, None] - a[None]  # (m, segments, 2)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            t = np.where(q > 0, (rel * s).sum(-1) / q, 0.0)
+        t = np.clip(t, 0.0, 1.0)
+        d2 = ((rel - t[..., None] * s) ** 2).sum(-1).min(axis=1)
+        worst = max(worst, float(np.sqrt(d2.max())))
+    return worst
