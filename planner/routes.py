@@ -155,36 +155,51 @@ def _threat_density(scenario, xy: np.ndarray) -> np.ndarray:
 # -- the graph -------------------------------------------------------------------------------------
 @dataclass
 class Graph:
+    """The edges in CSR order (by source, then target): ``weight[k]`` is edge ``src[k] ->
+    dst[k]``, so a re-weighted matrix shares ``indices`` and ``indptr``."""
+
     src: np.ndarray
     dst: np.ndarray
     weight: np.ndarray
+    indptr: np.ndarray
     n: int
 
     def matrix(self, weight: np.ndarray) -> csr_matrix:
-        return csr_matrix((weight, (self.src, self.dst)), shape=(self.n, self.n))
+        return csr_matrix((weight, self.dst, self.indptr), shape=(self.n, self.n))
+
+    def edges(self, nodes: np.ndarray) -> np.ndarray:
+        """Indices of the edges along a node path."""
+        return np.searchsorted(self.src * self.n + self.dst, nodes[:-1] * self.n + nodes[1:])
+
+
+def _shifted(a: np.ndarray, dj: int, di: int, rows: slice, cols: slice) -> np.ndarray:
+    """``a[j + dj, i + di]`` for the cells (j, i) in ``rows`` x ``cols``."""
+    return a[rows.start + dj : rows.stop + dj, cols.start + di : cols.stop + di]
 
 
 def build_graph(grid: Grid, axis: np.ndarray) -> Graph:
     """Forward edges (``offset . axis >= 0``) between open cells, weighted by length and threat."""
     ny, nx = grid.shape
     open_ = ~grid.wall
-    jj, ii = np.mgrid[0:ny, 0:nx]
+    cell_id = np.arange(ny * nx).reshape(ny, nx)
     src, dst, weight = [], [], []
     for di, dj in OFFSETS[OFFSETS @ axis >= -1e-9]:
-        sj, si = jj.ravel(), ii.ravel()
-        tj, ti = sj + dj, si + di
-        ok = (tj >= 0) & (tj < ny) & (ti >= 0) & (ti < nx)
-        sj, si, tj, ti = sj[ok], si[ok], tj[ok], ti[ok]
-        probes = [(sj, si), (tj, ti)] + [
-            (np.rint(sj + t * dj).astype(int), np.rint(si + t * di).astype(int)) for t in PROBES
-        ]
-        ok = np.logical_and.reduce([open_[p] for p in probes])
-        density = np.mean([grid.density[p] for p in probes], axis=0)
+        rows = slice(max(0, -dj), ny - max(0, dj))
+        cols = slice(max(0, -di), nx - max(0, di))
+        if rows.start >= rows.stop or cols.start >= cols.stop:
+            continue
+        steps = [(0, 0), (dj, di)] + [(round(t * dj), round(t * di)) for t in PROBES]
+        ok = np.logical_and.reduce([_shifted(open_, *p, rows, cols) for p in steps])
+        density = sum(_shifted(grid.density, *p, rows, cols) for p in steps) / len(steps)
         length = math.hypot(di, dj) * grid.cell
-        src.append((sj * nx + si)[ok])
-        dst.append((tj * nx + ti)[ok])
-        weight.append((length * (1 + density))[ok])
-    return Graph(np.concatenate(src), np.concatenate(dst), np.concatenate(weight), ny * nx)
+        src.append(cell_id[rows, cols][ok])
+        dst.append(_shifted(cell_id, dj, di, rows, cols)[ok])
+        weight.append(length * (1 + density[ok]))
+    src, dst, weight = np.concatenate(src), np.concatenate(dst), np.concatenate(weight)
+    order = np.argsort(src * (ny * nx) + dst)
+    src, dst, weight = src[order], dst[order], weight[order]
+    indptr = np.searchsorted(src, np.arange(ny * nx + 1))
+    return Graph(src, dst, weight, indptr, ny * nx)
 
 
 def _shortest(graph: Graph, weight: np.ndarray, s: int, g: int) -> tuple[list[int], float]:
@@ -219,7 +234,7 @@ def find_corridors(scenario, options: RouteOptions = RouteOptions()) -> RouteSta
         line = _with_ends(grid.centres(j, i), start, goal, axis)
         if not any(_mean_distance(line, c) < options.duplicate * side for c in stage.corridors):
             stage.corridors.append(line)
-            stage.graph_costs.append(_path_cost(graph, nodes))
+            stage.graph_costs.append(float(graph.weight[graph.edges(np.array(nodes))].sum()))
             if len(stage.corridors) == options.corridors:
                 break
         on = np.zeros(grid.shape, bool)
@@ -229,12 +244,6 @@ def find_corridors(scenario, options: RouteOptions = RouteOptions()) -> RouteSta
     if not stage.corridors:
         stage.blocked = blocked_report(scenario, grid, graph, s, axis)
     return stage
-
-
-def _path_cost(graph: Graph, nodes: list[int]) -> float:
-    """The unpenalised graph cost of a node path."""
-    m = graph.matrix(graph.weight)
-    return float(np.asarray(m[nodes[:-1], nodes[1:]]).sum())
 
 
 def blocked_report(scenario, grid: Grid, graph: Graph, s: int, axis: np.ndarray) -> dict:
