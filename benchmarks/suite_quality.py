@@ -2,8 +2,8 @@
 
     python benchmarks/suite_quality.py                     # seeded GBSO-CR, 20 000 FEs, seeds 1-5
     python benchmarks/suite_quality.py --init random       # the paper's random initialisation
-    python benchmarks/suite_quality.py --best-known        # refresh the table: every algorithm,
-                                                           # 10x the budget, seeds 1-3
+    python benchmarks/suite_quality.py --best-known --seeds 3   # refresh the table: every
+                                                    # algorithm (--specs), 10x the budget
 
 Prints, per scenario, the mean, median and worst gap ``(cost - best) / best`` over the seeds and
 how many runs are feasible, then the suite's figures: the median scenario's mean gap, the worst
@@ -46,7 +46,7 @@ def scenario_names() -> list[str]:
     return [f"{k}-{s}" for k, s in suite()]
 
 
-def run(name: str, algorithm: str, init: str, seed: int, max_fe: int, race_fe: int) -> dict:
+def run(name: str, algorithm: str, init: str, seed: int, max_fe: int, copies: int) -> dict:
     """One run in a worker: the best cost, violation, FEs and time (route stage included)."""
     from planner import planning
     from planner.problem import PathProblem
@@ -55,7 +55,7 @@ def run(name: str, algorithm: str, init: str, seed: int, max_fe: int, race_fe: i
     scenario = Scenario.model_validate_json((SUITE / "scenarios" / f"{name}.json").read_text())
     problem = PathProblem(scenario)
     problem.evaluate(problem.sample(1, np.random.default_rng(0)))  # JIT warm-up
-    planning.RACE_FE = race_fe
+    planning.SEED_COPIES = copies
     t0 = time.perf_counter()
     r, _ = planning.seeded_minimize(problem, algorithm, seed, max_fe, init=init)
     return {
@@ -98,8 +98,14 @@ def record_best(table: dict, rec: dict) -> bool:
 
 
 def save_best(table: dict) -> None:
-    ordered = {k: table[k] for k in sorted(table)}
-    BEST.write_text(json.dumps(ordered, indent=1) + "\n")
+    """Write the table, keeping any better entry another process wrote meanwhile."""
+    on_disk = json.loads(BEST.read_text()) if BEST.exists() else {}
+    for name, entry in on_disk.items():
+        if name not in table or entry["cost"] < table[name]["cost"]:
+            table[name] = entry
+    tmp = BEST.with_name(f".{BEST.name}.{os.getpid()}.tmp")
+    tmp.write_text(json.dumps({k: table[k] for k in sorted(table)}, indent=1) + "\n")
+    os.replace(tmp, BEST)
 
 
 def report(records: list[dict], table: dict, names: list[str]) -> None:
@@ -136,30 +142,34 @@ def main(argv=None) -> int:
     ap.add_argument("--init", default="routes", choices=("routes", "random"))
     ap.add_argument("--max-fe", type=int, default=20000)
     ap.add_argument("--seeds", type=int, default=5)
-    ap.add_argument("--race-fe", type=int, default=None, help="default: planning.RACE_FE")
+    ap.add_argument("--copies", type=int, default=None, help="default: planning.SEED_COPIES")
     ap.add_argument("--only", help="comma-separated scenario names")
     ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--best-known", action="store_true", help="run --specs at 10x the budget")
     ap.add_argument(
-        "--best-known",
-        action="store_true",
-        help="every algorithm (random init) and seeded GBSO-CR at 10x the budget",
+        "--specs",
+        default="gbso-cr:routes," + ",".join(f"{a}:random" for a in ALGORITHMS),
+        help="ALGORITHM:INIT pairs that --best-known runs",
     )
     ap.add_argument("--json", help="also write every run's record here")
+    ap.add_argument("--no-record", action="store_true", help="leave the best-known table alone")
     args = ap.parse_args(argv)
     os.environ["OPENBLAS_NUM_THREADS"] = "1"
     from planner import planning
 
-    race = planning.RACE_FE if args.race_fe is None else args.race_fe
+    copies = planning.SEED_COPIES if args.copies is None else args.copies
     names = scenario_names()
     if args.only:
         names = [n for n in names if n in args.only.split(",")]
     if args.best_known:
-        fe, seeds = 10 * args.max_fe, range(1, 4)
-        specs = [(a, "random") for a in ALGORITHMS] + [("gbso-cr", "routes")]
+        fe = 10 * args.max_fe
+        specs = [tuple(spec.split(":")) for spec in args.specs.split(",")]
     else:
-        fe, seeds = args.max_fe, range(1, args.seeds + 1)
+        fe = args.max_fe
         specs = [(args.algorithm, args.init)]
-    jobs = [(n, a, i, s, fe, race) for n in names for a, i in specs for s in seeds]
+    seeds = range(1, args.seeds + 1)
+    # seed-major: an interrupted refresh has covered every scenario and spec alike
+    jobs = [(n, a, i, s, fe, copies) for s in seeds for a, i in specs for n in names]
     table = load_best(names)
     records = []
     pool = ProcessPoolExecutor(args.workers, mp_context=get_context("spawn"))
@@ -168,7 +178,7 @@ def main(argv=None) -> int:
         for k, fut in enumerate(as_completed(futures), 1):
             rec = fut.result()
             records.append(rec)
-            if record_best(table, rec):
+            if not args.no_record and record_best(table, rec):
                 save_best(table)
             print(f"\r{k}/{len(jobs)} runs", end="", file=sys.stderr, flush=True)
     print(file=sys.stderr)

@@ -13,7 +13,7 @@ from planner.scenario import Scenario
 from planner.violations import find_violations
 
 HISTORY_POINTS = 200
-RACE_FE = 0  # FEs of the short seeded run per corridor (0: one FE each), chosen on the suite
+SEED_COPIES = 5  # initial individuals seeded from the chosen corridor, chosen on the suite
 
 
 INITS = ("routes", "random")
@@ -47,7 +47,7 @@ def seeded_minimize(problem, algorithm, seed, max_fe, progress=None, init="route
         raise UserError(f"init: unknown {init!r}; choose from {', '.join(INITS)}")
     if init == "random":
         return minimize(problem, algorithm, seed=seed, max_fe=max_fe, progress=progress), None
-    seeding = seed_run(problem, algorithm, seed, max_fe, race_fe=RACE_FE)
+    seeding = seed_run(problem, seed, max_fe, copies=SEED_COPIES)
     used = seeding.evaluations
 
     def shifted(done, total):

@@ -380,23 +380,23 @@ class Seeding:
 
 def seed_run(
     problem,
-    algorithm: str,
     seed: int,
     max_fe: int,
-    race_fe: int = 0,
+    copies: int = 5,
     options: RouteOptions = RouteOptions(),
 ) -> Seeding:
-    """Find the corridors and choose one to seed a run of ``algorithm``.
+    """Find the corridors and choose the one that seeds the run: ``copies`` individuals, the
+    fitted seed and copies of it moved by normal steps of 1 % of each range (drawn from
+    ``seed``).
 
     One corridor per population: the per-variable donors and crossover of BSO mix coordinates
-    across individuals, and children of two routes never beat the seeds.  With ``race_fe`` 0
-    the corridor whose fitted seed is best under the feasibility rules wins (one FE each);
-    otherwise each seed starts a short run of ``race_fe`` FEs of ``algorithm`` (same seed) and
-    the best of those runs' results is the seed.  No more than half of ``max_fe`` is raced.
+    across individuals, and children of two routes never beat the seeds.  Each corridor's
+    fitted seed is evaluated (one FE each) and the seed of lowest cost wins.  Cost, not the
+    feasibility rules: the corridors avoid the walls by construction, and a seed's violations
+    are the fit's (a corner cut, a climb a little steep), which the run's epsilon comparison
+    repairs; preferring a feasible seed picked long detours over the cheapest corridor.  The
+    choice depends on the scenario and ``seed`` only, not on the algorithm that runs next.
     """
-    from planner.optimizers import minimize
-    from planner.optimizers.epsilon import eps_best
-
     t0 = time.perf_counter()
     stage = route_seeds(problem, options)
     if stage.seeds is None:
@@ -404,14 +404,10 @@ def seed_run(
     seeds = stage.seeds[: max_fe // 2]
     if not len(seeds):  # a budget of one FE leaves nothing to choose a corridor with
         return Seeding(None, stage, -1, 0, time.perf_counter() - t0)
-    if race_fe and len(seeds) * race_fe <= max_fe // 2:
-        runs = [minimize(problem, algorithm, seed=seed, max_fe=race_fe, x0=x[None]) for x in seeds]
-        f = np.array([r.cost for r in runs])
-        v = np.array([r.violation for r in runs])
-        best = eps_best(f, v, 0.0)
-        x0, used = runs[best].x, sum(r.evaluations for r in runs)
-    else:
-        f, v = problem.evaluate(seeds)
-        best = eps_best(f, v, 0.0)
-        x0, used = seeds[best], len(seeds)
-    return Seeding(x0[None], stage, int(best), used, time.perf_counter() - t0)
+    f, _ = problem.evaluate(seeds)
+    best = int(np.argmin(f))
+    x = seeds[best]
+    rng = np.random.default_rng([seed, 11])
+    noise = 0.01 * (problem.upper - problem.lower) * rng.standard_normal((copies - 1, len(x)))
+    x0 = np.vstack([x, problem.canonical(np.clip(x + noise, problem.lower, problem.upper))])
+    return Seeding(x0, stage, best, len(seeds), time.perf_counter() - t0)
