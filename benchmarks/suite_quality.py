@@ -28,6 +28,7 @@ import os
 import sys
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import replace
 from multiprocessing import get_context
 from pathlib import Path
 
@@ -46,7 +47,7 @@ def scenario_names() -> list[str]:
     return [f"{k}-{s}" for k, s in suite()]
 
 
-def run(name: str, algorithm: str, init: str, seed: int, max_fe: int, copies: int) -> dict:
+def run(name, algorithm, init, seed, max_fe, copies, cells) -> dict:
     """One run in a worker: the best cost, violation, FEs and time (route stage included)."""
     from planner import planning
     from planner.problem import PathProblem
@@ -56,6 +57,7 @@ def run(name: str, algorithm: str, init: str, seed: int, max_fe: int, copies: in
     problem = PathProblem(scenario)
     problem.evaluate(problem.sample(1, np.random.default_rng(0)))  # JIT warm-up
     planning.SEED_COPIES = copies
+    planning.ROUTE_OPTIONS = replace(planning.ROUTE_OPTIONS, cells=cells)
     t0 = time.perf_counter()
     r, _ = planning.seeded_minimize(problem, algorithm, seed, max_fe, init=init)
     return {
@@ -143,6 +145,7 @@ def main(argv=None) -> int:
     ap.add_argument("--max-fe", type=int, default=20000)
     ap.add_argument("--seeds", type=int, default=5)
     ap.add_argument("--copies", type=int, default=None, help="default: planning.SEED_COPIES")
+    ap.add_argument("--cells", type=int, default=None, help="default: planning.ROUTE_OPTIONS")
     ap.add_argument("--only", help="comma-separated scenario names")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--best-known", action="store_true", help="run --specs at 10x the budget")
@@ -158,6 +161,7 @@ def main(argv=None) -> int:
     from planner import planning
 
     copies = planning.SEED_COPIES if args.copies is None else args.copies
+    cells = planning.ROUTE_OPTIONS.cells if args.cells is None else args.cells
     names = scenario_names()
     if args.only:
         names = [n for n in names if n in args.only.split(",")]
@@ -169,7 +173,7 @@ def main(argv=None) -> int:
         specs = [(args.algorithm, args.init)]
     seeds = range(1, args.seeds + 1)
     # seed-major: an interrupted refresh has covered every scenario and spec alike
-    jobs = [(n, a, i, s, fe, copies) for s in seeds for a, i in specs for n in names]
+    jobs = [(n, a, i, s, fe, copies, cells) for s in seeds for a, i in specs for n in names]
     table = load_best(names)
     records = []
     pool = ProcessPoolExecutor(args.workers, mp_context=get_context("spawn"))

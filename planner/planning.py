@@ -8,12 +8,13 @@ from planner.errors import UserError
 from planner.flown import flown_check
 from planner.optimizers import minimize
 from planner.problem import CONSTRAINT_TERMS, COST_TERMS, TERMS, PathProblem
-from planner.routes import seed_run
+from planner.routes import RouteOptions, seed_run
 from planner.scenario import Scenario
 from planner.violations import find_violations
 
 HISTORY_POINTS = 200
 SEED_COPIES = 5  # initial individuals seeded from the chosen corridor, chosen on the suite
+ROUTE_OPTIONS = RouteOptions()
 
 
 INITS = ("routes", "random")
@@ -47,7 +48,7 @@ def seeded_minimize(problem, algorithm, seed, max_fe, progress=None, init="route
         raise UserError(f"init: unknown {init!r}; choose from {', '.join(INITS)}")
     if init == "random":
         return minimize(problem, algorithm, seed=seed, max_fe=max_fe, progress=progress), None
-    seeding = seed_run(problem, seed, max_fe, copies=SEED_COPIES)
+    seeding = seed_run(problem, seed, max_fe, copies=SEED_COPIES, options=ROUTE_OPTIONS)
     used = seeding.evaluations
 
     def shifted(done, total):
