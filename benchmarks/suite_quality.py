@@ -57,7 +57,8 @@ def run(name, algorithm, init, seed, max_fe, copies, cells) -> dict:
     problem = PathProblem(scenario)
     problem.evaluate(problem.sample(1, np.random.default_rng(0)))  # JIT warm-up
     planning.SEED_COPIES = copies
-    planning.ROUTE_OPTIONS = replace(planning.ROUTE_OPTIONS, cells=cells)
+    reach = float(os.environ.get("LEG_REACH", planning.ROUTE_OPTIONS.leg_reach))
+    planning.ROUTE_OPTIONS = replace(planning.ROUTE_OPTIONS, cells=cells, leg_reach=reach)
     t0 = time.perf_counter()
     r, _ = planning.seeded_minimize(problem, algorithm, seed, max_fe, init=init)
     return {
@@ -156,6 +157,7 @@ def main(argv=None) -> int:
     )
     ap.add_argument("--json", help="also write every run's record here")
     ap.add_argument("--no-record", action="store_true", help="leave the best-known table alone")
+    ap.add_argument("--report", metavar="JSON", help="only print the figures of stored --json runs")
     args = ap.parse_args(argv)
     os.environ["OPENBLAS_NUM_THREADS"] = "1"
     from planner import planning
@@ -175,6 +177,10 @@ def main(argv=None) -> int:
     # seed-major: an interrupted refresh has covered every scenario and spec alike
     jobs = [(n, a, i, s, fe, copies, cells) for s in seeds for a, i in specs for n in names]
     table = load_best(names)
+    if args.report:
+        records = json.loads(Path(args.report).read_text())
+        report(records, table, [n for n in names if n in table])
+        return 0
     records = []
     pool = ProcessPoolExecutor(args.workers, mp_context=get_context("spawn"))
     with pool:

@@ -14,7 +14,8 @@ sees every way around the obstacles at once.
 - **Edge cost.**  ``length * (1 + threat density)``: the density is the paper's per-leg threat
   cost ``w sqrt(R^2 - d^2)`` divided by the nominal leg length ``L / (samples - 1)`` (``L`` the
   start-goal distance), with ``d`` the distance from the threat centre to the nearest point of
-  a leg centred on the cell (the segment reading); the mean over the edge's five cells.
+  a leg of the nominal length centred on the cell (the segment reading; ``leg_reach``
+  0.5 of a leg), averaged over the edge's five cells.
 - **Diversity.**  After each corridor, the cost of the edges within a band of ``band`` of the
   longer side around it is doubled and the search runs again; a corridor whose mean distance
   to an earlier one is below ``duplicate`` of the longer side is dropped.
@@ -58,6 +59,7 @@ class RouteOptions:
     duplicate: float = 0.02
     margin: float = 0.05
     slope: float = 0.8
+    leg_reach: float = 0.5
 
 
 @dataclass
@@ -112,7 +114,7 @@ def build_grid(scenario, options: RouteOptions = RouteOptions()) -> Grid:
     grid.terrain = _cell_max_terrain(scenario, grid) > ceiling
     for end in (scenario.start, scenario.goal):  # the end cells are open: the scenario says so
         grid.terrain[grid.index(end.x, end.y)] = False
-    grid.density = _threat_density(scenario, xy)
+    grid.density = _threat_density(scenario, xy, options.leg_reach)
     return grid
 
 
@@ -139,7 +141,7 @@ def _cell_max_terrain(scenario, grid: Grid, sub: int = 4) -> np.ndarray:
     return ndimage.maximum_filter(h, size=3, mode="nearest")
 
 
-def _threat_density(scenario, xy: np.ndarray) -> np.ndarray:
+def _threat_density(scenario, xy: np.ndarray, reach: float) -> np.ndarray:
     threats = np.array(
         [[t.x, t.y, t.radius, t.weight] for t in (*scenario.radars, *scenario.artillery)]
     ).reshape(-1, 4)
@@ -147,7 +149,7 @@ def _threat_density(scenario, xy: np.ndarray) -> np.ndarray:
     leg = max(math.hypot(g.x - s.x, g.y - s.y), 1e-12) / (scenario.path.samples - 1)
     d = np.hypot(xy[..., None, 0] - threats[:, 0], xy[..., None, 1] - threats[:, 1])
     if getattr(scenario.path, "threat_distance", "segment") == "segment":
-        d = np.maximum(d - leg / 2, 0.0)  # nearest point of a leg of nominal length through here
+        d = np.maximum(d - reach * leg, 0.0)  # nearest point of a leg through here
     cost = threats[:, 3] * np.sqrt(np.maximum(threats[:, 2] ** 2 - d**2, 0.0))
     return cost.sum(-1) / leg
 
