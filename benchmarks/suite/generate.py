@@ -28,12 +28,14 @@ import json
 import math
 import sys
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 from scipy import ndimage
 
 from planner.routes import build_grid
-from planner.scenario import MAX_THREATS, Scenario
+from planner.scenario import MAX_THREATS, Bounds, PeaksTerrain, Scenario
+from planner.terrain import TerrainMap
 
 OUT = Path(__file__).parent / "scenarios"
 DIRECTIONS = ("E", "NE", "N", "NW", "W", "SW", "S", "SE")
@@ -107,17 +109,16 @@ def _base(rng, heading_deg: float, length: float = 800.0) -> dict:
 
 def _lift_ends(doc: dict, above: float = 0.13) -> None:
     """Start and goal ``above`` over the terrain (capped below the ceiling)."""
-    sc = Scenario.model_validate({**doc, "name": "tmp", "start": _low(doc), "goal": _low(doc)})
+    area = SimpleNamespace(
+        bounds=Bounds.model_validate(doc["bounds"]),
+        terrain=PeaksTerrain.model_validate(doc["terrain"]),
+    )
+    terrain = TerrainMap.from_scenario(area)
     top = doc["bounds"]["z"][1]
     for end in ("start", "goal"):
         p = doc[end]
-        ground = float(sc.terrain_map.height(p["x"], p["y"]))
+        ground = float(terrain.height(p["x"], p["y"]))
         p["z"] = _r(min(ground + above, top - 0.01 * top), 4)
-
-
-def _low(doc: dict) -> dict:
-    b = doc["bounds"]
-    return {"x": b["x"][0], "y": b["y"][0], "z": b["z"][1]}
 
 
 def _ends(doc) -> tuple[np.ndarray, np.ndarray]:
