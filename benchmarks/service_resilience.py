@@ -136,8 +136,12 @@ def burst(url, proc, label, bodies, concurrency, settle_s, idle, settings) -> No
     watcher = threading.Thread(target=watch, daemon=True)
     watcher.start()
 
+    refused = []
+
     def send(body):
         r = httpx.post(url + "/plan", json=body, timeout=300)
+        if r.status_code != 200:
+            refused.append(r.text[:300])
         return r.status_code
 
     with ThreadPoolExecutor(concurrency) as ex:
@@ -146,7 +150,7 @@ def burst(url, proc, label, bodies, concurrency, settle_s, idle, settings) -> No
     watcher.join()
     time.sleep(settle_s)
     after = rss(proc)
-    print(f"{label}: codes {dict(codes)}")
+    print(f"{label}: codes {dict(codes)}" + (f"; first refusal: {refused[0]}" if refused else ""))
     for name in sorted(after):
         budget = settings["scenario_cache_bytes" if name == "server" else "terrain_cache_bytes"]
         bound = idle.get(name, 0) + budget + SLACK
@@ -177,9 +181,9 @@ def main() -> None:
         base = httpx.get(url + "/scenarios/paper-table3").json()
         flood(url, base, args.clients, args.per_client)
         idle = rss(proc)
-        grids = [grid_scenario(base, k) for k in range(args.grids)]
+        grids = [{"scenario": grid_scenario(base, k)} for k in range(args.grids)]
         burst(url, proc, f"{args.grids} grid scenarios", grids, 8, args.settle_s, idle, settings)
-        bigs = [big_peaks_scenario(base, k) for k in range(args.big)]
+        bigs = [{"scenario": big_peaks_scenario(base, k)} for k in range(args.big)]
         burst(url, proc, f"{args.big} 4M-cell scenarios", bigs, 16, args.settle_s, idle, settings)
 
 

@@ -15,6 +15,7 @@ def serve_command(args: argparse.Namespace) -> int:
     import uvicorn
 
     from service.app import create_app
+    from service.memory import return_freed_memory
     from service.protocol import protocol_class
 
     try:
@@ -28,6 +29,7 @@ def serve_command(args: argparse.Namespace) -> int:
         raise UserError(f"settings: {problems}") from None
     if not 0 < args.port < 65536:
         raise UserError(f"--port: {args.port} is not a TCP port")
+    return_freed_memory()
     log_config = copy.deepcopy(uvicorn.config.LOGGING_CONFIG)  # and the service's own lines
     log_config["loggers"]["uavplan"] = {
         "handlers": ["default"],

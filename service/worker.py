@@ -70,7 +70,9 @@ def worker_main(conn, warm_up: bool, terrain_cache_bytes: int) -> None:
     or the server goes away (the pipe closes)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C reaches the group; the server decides
     from service import tasks
+    from service.memory import return_freed_memory
 
+    return_freed_memory()
     tasks.terrain_cache.budget = terrain_cache_bytes
     reporter = PipeReporter(conn)
     if warm_up:
