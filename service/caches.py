@@ -22,10 +22,10 @@ def deep_sizeof(obj) -> int:
         if id(item) in seen:
             continue
         seen.add(id(item))
-        total += sys.getsizeof(item)
+        total += sys.getsizeof(item)  # an array's includes its buffer, if it owns one
         if isinstance(item, np.ndarray):
-            total += item.nbytes if item.base is None else 0
-        elif isinstance(item, dict):
+            continue
+        if isinstance(item, dict):
             stack.extend(item.keys())
             stack.extend(item.values())
         elif isinstance(item, list | tuple | set | frozenset):
