@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator
 
@@ -123,7 +123,9 @@ class GeodeticRequest(BaseModel):
 
 
 class GeodeticResponse(BaseModel):
-    points: list[tuple[float, float]] = Field(description="[lat, lon] in degrees, per point")
+    points: list[Annotated[list[float], Field(min_length=2, max_length=2)]] = Field(
+        description="[lat, lon] in degrees, per point"
+    )  # not a tuple: FastAPI writes a tuple's response schema as OpenAPI 3.1 does not allow
 
 
 class ValidateRequest(BaseModel):

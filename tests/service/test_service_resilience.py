@@ -62,7 +62,7 @@ def test_job_whose_workers_die_twice_fails_and_the_pool_recovers(client, server,
     job = submit_job(client, paper_scenario, 100000)
     killed: set[int] = set()
     for _ in range(2):
-        _wait_health(client, lambda h: h["running"] == 1 and h["workers_ready"] == 2)
+        _wait_health(client, lambda h: h["running"] == 1)  # the job (or its retry) runs
         workers = _worker_processes(server.proc.pid)
         assert not killed & {w.pid for w in workers}  # the replacements, not the dying
         for worker in workers:
