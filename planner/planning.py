@@ -1,4 +1,4 @@
-"""Plan one path: scenario in, plan document out (DESIGN.md section 6)."""
+"""Plan one path: scenario in, plan document out (docs/design.md section 6)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""The scenario document (DESIGN.md section 2): one pydantic model validates the JSON file,
+"""The scenario document (docs/design.md section 2): one pydantic model validates the JSON file,
 the CLI and the HTTP service alike.
 
 Every length is in ``unit`` (``"m"`` or ``"km"``) and every curvature in 1/unit.  Validation is

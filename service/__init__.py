@@ -1,4 +1,4 @@
-"""The uavplan HTTP service (DESIGN.md section 7): ``uavplan serve [--host H] [--port P]``.
+"""The uavplan HTTP service (docs/design.md section 7): ``uavplan serve [--host H] [--port P]``.
 
 Endpoints (the full contract is ``GET /openapi.json``; ``/docs`` renders it):
 

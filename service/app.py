@@ -1,9 +1,10 @@
-"""The FastAPI application (DESIGN.md section 7): ``create_app(settings)``."""
+"""The FastAPI application (docs/design.md section 7): ``create_app(settings)``."""
 
 from __future__ import annotations
 
 import asyncio
 import logging
+import re
 from contextlib import asynccontextmanager
 
 from fastapi import FastAPI
@@ -89,6 +90,24 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     return app
 
 
+_RST = (
+    (re.compile(r":(?:mod|class|func|data|meth|attr):`~?([^`]+)`"), r"`\1`"),
+    (re.compile(r"``([^`]+)``"), r"`\1`"),
+)
+
+
+def _markdown(node) -> None:
+    """Docstrings are reStructuredText; the OpenAPI document's descriptions are Markdown."""
+    items = node.items() if isinstance(node, dict) else enumerate(node)
+    for key, value in list(items):
+        if key == "description" and isinstance(value, str):
+            for pattern, replacement in _RST:
+                value = pattern.sub(replacement, value)
+            node[key] = value
+        elif isinstance(value, dict | list):
+            _markdown(value)
+
+
 def _extend_openapi(app: FastAPI, body_models: list, bearer: bool) -> None:
     """Add the models of bodies parsed by hand, and the API key scheme when there is one."""
     generate = app.openapi
@@ -104,6 +123,7 @@ def _extend_openapi(app: FastAPI, body_models: list, bearer: bool) -> None:
             for name, definition in js.pop("$defs", {}).items():
                 models.setdefault(name, definition)
             models[model.__name__] = js
+        _markdown(schema)
         if bearer:
             components["securitySchemes"] = {"bearer": {"type": "http", "scheme": "bearer"}}
             schema["security"] = [{"bearer": []}]

@@ -40,7 +40,7 @@ class PlanRequest(BaseModel):
 
 class ExperimentRequest(BaseModel):
     """``POST /jobs/experiment``: the paper's comparison (Table 5) as a job; the result is
-    ``results.json`` (DESIGN.md section 6)."""
+    ``results.json`` (docs/design.md section 6)."""
 
     model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
 
@@ -58,7 +58,9 @@ class ExperimentRequest(BaseModel):
 
 
 class PlanResponse(PlanDocument):
-    """The plan document of DESIGN.md section 6."""
+    """The plan document: the scenario echoed, the algorithm's run, the cost and its terms, the
+    exposure, the constraints and where they break, the control points and the sampled path
+    (docs/design.md section 6)."""
 
 
 class GeoOrigin(BaseModel):
@@ -81,7 +83,8 @@ def _known_aircraft(name: str | None) -> str | None:
 
 
 class ExportRequest(BaseModel):
-    """``POST /export``: a plan to a MAVLink mission file (DESIGN.md section 9)."""
+    """``POST /export``: a plan as a mission file for a ground station (MAVLink WPL or
+    QGroundControl .plan), or as KML / GeoJSON (docs/design.md section 9)."""
 
     model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
 
@@ -128,14 +131,17 @@ class GeodeticResponse(BaseModel):
     )  # not a tuple: FastAPI writes a tuple's response schema as OpenAPI 3.1 does not allow
 
 
+ORIGIN_DEFAULT = "default: 47, 8, 0 (degrees latitude and longitude, metres above mean sea level)"
+
+
 class ValidateRequest(BaseModel):
-    """``POST /jobs/validate``: fly a plan in JSBSim (DESIGN.md section 8)."""
+    """``POST /jobs/validate``: fly a plan in JSBSim (docs/design.md section 8)."""
 
     model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
 
     plan: PlanDocument
     aircraft: str = "c172x"
-    origin: GeoOrigin | None = Field(None, description="default: planner.geo.DEFAULT_ORIGIN")
+    origin: GeoOrigin | None = Field(None, description=ORIGIN_DEFAULT)
     wind_from_deg: float = Field(0.0, ge=0, le=360, description="true, where the wind blows from")
     wind_speed_ms: float = Field(0.0, ge=0, le=40, description="steady wind, m/s")
     turbulence: Literal["none", "light", "moderate", "severe"] = "none"

@@ -1,5 +1,5 @@
 """The flyability validator: flies a plan's B-spline in JSBSim under a simple autopilot and reports,
-by segment, what the aircraft could not fly (DESIGN.md section 8).
+by segment, what the aircraft could not fly (docs/design.md section 8).
 
 - :func:`validate_plan`: plan document in, report dict out.
 - :func:`planning_limits`: the ``uav`` limits a plan for an aircraft should use

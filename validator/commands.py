@@ -1,4 +1,4 @@
-"""CLI handlers: ``uavplan validate`` and ``uavplan aircraft`` (DESIGN.md section 5)."""
+"""CLI handlers: ``uavplan validate`` and ``uavplan aircraft`` (docs/design.md section 5)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""The flyability report (DESIGN.md section 8) from a flight log, judged against the scenario.
+"""The flyability report (docs/design.md section 8) from a flight log, judged against the scenario.
 
 What the path asks, against what the aircraft achieves where it flew (``curvature``, ``climb``,
 ``dive``).  The path's demand is read from its own geometry over windows of

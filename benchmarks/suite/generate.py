@@ -1,4 +1,4 @@
-"""The scenario suite: a deterministic generator, seed -> scenario (DESIGN.md section 2).
+"""The scenario suite: a deterministic generator, seed -> scenario (docs/design.md section 2).
 
 ``python benchmarks/suite/generate.py`` writes ``benchmarks/suite/scenarios/*.json`` (committed,
 so the suite is fixed data) and checks every scenario: valid under the Scenario model, and

@@ -46,7 +46,8 @@ async def submit_plan(request: Request, response: Response) -> dict:
     openapi_extra=body_ref("ValidateRequest"),
 )
 async def submit_validation(request: Request, response: Response) -> dict:
-    """Fly a plan in JSBSim as a job; the result is the flyability report (DESIGN.md 8)."""
+    """Fly a plan in JSBSim as a job; the result is the flyability report (docs/design.md
+    section 8)."""
     req = await read_plan_carrier(request, ValidateRequest)
     origin = req.origin.to_origin() if req.origin else None
     conditions = {k: getattr(req, k) for k in ("wind_from_deg", "wind_speed_ms", "turbulence")}

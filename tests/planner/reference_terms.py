@@ -1,5 +1,5 @@
 """An independent re-computation of the cost terms and constraints, in plain numpy, from a plan
-document's ``path`` and ``control_points`` and its ``scenario`` (DESIGN.md section 3).
+document's ``path`` and ``control_points`` and its ``scenario`` (docs/design.md section 3).
 
 It shares no code with ``planner.problem``: the threats and no-fly zones from the closest point
 of each leg, the terrain from the exact cut of each leg at every cell boundary it crosses, the

@@ -1,5 +1,5 @@
 """The plan document's numbers agree with each other and with an independent re-computation:
-a path that flies inside a threat circle always pays for it (DESIGN.md section 3)."""
+a path that flies inside a threat circle always pays for it (docs/design.md section 3)."""
 
 import json
 
