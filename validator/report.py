@@ -185,10 +185,10 @@ def _path_demands(profile, ref: ReferencePath, d, origin_alt, unit) -> list[dict
         turn_flag[mid[r_w < radius_ok[mid]]] = True
         climb_flag[mid[angle > climb_ok[mid] + ANGLE_SLACK_DEG]] = True
         dive_flag[mid[-angle > dive_ok[mid] + ANGLE_SLACK_DEG]] = True
-    half = int(np.searchsorted(s, cruise * WINDOW_S / 2))  # a stretch reaches half a window out
+    half = cruise * WINDOW_S / 2  # a stretch reaches half a window out (m)
     point_radius = 1.0 / np.maximum(ref.curvature, 1e-12)
     found = []
-    for i0, i1 in _runs(turn_flag, half):
+    for i0, i1 in _runs(s, turn_flag, half):
         k = i0 + int(np.argmin(point_radius[i0 : i1 + 1]))
         flown = _flown_min_radius(d, s[i0], s[i1])
         achieved = radius_ok[k] / (1 - RADIUS_SLACK)
@@ -202,7 +202,7 @@ def _path_demands(profile, ref: ReferencePath, d, origin_alt, unit) -> list[dict
         ("dive", dive_flag, dive_ok, -1.0),
     ):
         steep = sign * np.degrees(ref.gamma)
-        for i0, i1 in _runs(flag, half):
+        for i0, i1 in _runs(s, flag, half):
             k = i0 + int(np.argmax(steep[i0 : i1 + 1]))
             flown = _flown_mean(d, "gamma_deg", s[i0], s[i1])
             flown = None if flown is None else sign * flown
@@ -212,16 +212,16 @@ def _path_demands(profile, ref: ReferencePath, d, origin_alt, unit) -> list[dict
     return found
 
 
-def _runs(flag: np.ndarray, reach: int) -> list[tuple[int, int]]:
-    """Index ranges [i0, i1] where ``flag`` holds, each widened by ``reach`` samples either
-    side (and runs that then touch joined)."""
-    if reach:
-        hits = np.flatnonzero(flag)
-        grown = np.zeros(len(flag) + 1, np.int32)
-        np.add.at(grown, np.maximum(hits - reach, 0), 1)
-        np.add.at(grown, np.minimum(hits + reach + 1, len(flag)), -1)
-        flag = np.cumsum(grown[:-1]) > 0
-    edges = np.diff(np.r_[0, flag.astype(np.int8), 0])
+def _runs(s: np.ndarray, flag: np.ndarray, reach_m: float) -> list[tuple[int, int]]:
+    """Index ranges [i0, i1] where ``flag`` holds, each widened by ``reach_m`` of path either
+    side (and runs that then touch joined).  The reach is a distance, not a sample count: a
+    path's samples crowd where it bends, and a count taken elsewhere would leave a kink's
+    flagged samples in dozens of slivers."""
+    hits = np.flatnonzero(flag)
+    grown = np.zeros(len(flag) + 1, np.int32)
+    np.add.at(grown, np.searchsorted(s, s[hits] - reach_m), 1)
+    np.add.at(grown, np.searchsorted(s, s[hits] + reach_m, side="right"), -1)
+    edges = np.diff(np.r_[0, (np.cumsum(grown[:-1]) > 0).astype(np.int8), 0])
     starts, ends = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1) - 1
     return [(int(a), int(b)) for a, b in zip(starts, ends, strict=True)]
 

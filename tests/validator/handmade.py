@@ -93,3 +93,26 @@ def through_zones():
     sc["radars"] = [{"x": 1500.0, "y": 0.0, "radius": 300.0}]
     sc["no_fly_zones"] = [{"x": 3000.0, "y": 300.0, "radius": 500.0}]
     return hand_plan(sc, _line())
+
+
+def kink_km(angle_deg: float = 75.0, spacing_km: float = 0.04):
+    """A km-unit path: a long leg, then a corner of ``angle_deg`` rounded by control points
+    ``spacing_km`` apart, then a long leg; the path's samples crowd about the corner."""
+    a, b = math.radians(135.0), math.radians(135.0 + angle_deg)
+    start = np.array([6.0, 1.0])
+    corner = start + 2.0 * np.array([math.cos(a), math.sin(a)])
+    before = [corner - k * spacing_km * np.array([math.cos(a), math.sin(a)]) for k in (4, 3, 2, 1)]
+    after = [corner + k * spacing_km * np.array([math.cos(b), math.sin(b)]) for k in (1, 2, 3, 4)]
+    goal = corner + 1.84 * np.array([math.cos(b), math.sin(b)])
+    sc = {
+        "name": "kink_km",
+        "unit": "km",
+        "bounds": {"x": [-1.0, 8.0], "y": [-1.0, 8.0], "z": [0.0, 1.5]},
+        "start": {"x": 6.0, "y": 1.0, "z": 0.3},
+        "goal": {"x": float(goal[0]), "y": float(goal[1]), "z": 0.3},
+        "terrain": {"type": "peaks", "cell": 0.02, "peaks": []},
+        "uav": {"max_curvature": 20.0, "max_climb_deg": 30.0, "min_clearance": 0.01},
+        "path": {"control_points": 9, "samples": 100},
+    }
+    free = [[float(p[0]), float(p[1]), 0.3] for p in [*before, corner, *after]]
+    return hand_plan(sc, free)

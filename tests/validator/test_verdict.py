@@ -15,6 +15,7 @@ from planner.errors import UserError
 from planner.geo import Origin
 from tests.validator import handmade
 from validator import Conditions, validate_plan
+from validator import report as report_module
 from validator.reference import ReferencePath
 
 AIRCRAFT = "c172x"
@@ -58,6 +59,26 @@ def test_20_degree_kink_at_135_m_is_curvature_at_the_kink():
     assert (turn["x"], turn["y"]) == pytest.approx((2000, 0), abs=10)
     # the aircraft cut the corner by a few metres: tracking alone would have let it pass
     assert report["errors"]["cross_track_max_m"] < report["tolerance"]["cross_track_m"]
+
+
+def test_sharp_km_kink_is_one_curvature_stretch_asking_the_path_radius():
+    """A 75 deg corner rounded by points 40 m apart in a km plan: the path's samples crowd
+    about the corner, and the report must still name one stretch, at the path's own radius."""
+    report = validate_plan(handmade.kink_km(75.0, 0.04), AIRCRAFT, Origin(47.0, 8.0, 400.0))
+    (turn,) = only(report, "curvature")
+    path_radius = report["limits"]["path"]["min_turn_radius_m"]
+    assert path_radius < 50
+    assert turn["asked"] == pytest.approx(path_radius, rel=0.01)
+    assert turn["achieved"] == pytest.approx(R_MIN, rel=0.01)
+    assert turn["t_end_s"] - turn["t_start_s"] > 1.0
+
+
+def test_flag_runs_widen_by_distance_on_uneven_samples():
+    s = np.r_[np.arange(0.0, 1000.0, 100.0), np.arange(1000.0, 1100.0, 1.0)]
+    flag = np.zeros(len(s), bool)
+    flag[[12, 20, 40, 60]] = True  # at 1002, 1010, 1030 and 1050 m
+    assert report_module._runs(s, flag, 25.0) == [(10, 85)]
+    assert report_module._runs(s, flag, 5.0) == [(10, 25), (35, 45), (55, 65)]
 
 
 def test_skim_6_7_m_over_a_crest_when_10_m_is_asked_is_clearance_at_the_crest():
