@@ -221,7 +221,8 @@ def reference_of(algorithms: list[str]) -> str:
 def aggregate(
     scenario_name: str, algorithms: list[str], runs: int, max_fe: int, records: dict
 ) -> dict:
-    """``results.json`` (docs/design.md section 6) from the run records keyed by (algorithm, seed)."""
+    """``results.json`` (docs/design.md section 6) from the run records, keyed by (algorithm,
+    seed)."""
     seeds = list(range(1, runs + 1))
     per = {}
     for a in algorithms:

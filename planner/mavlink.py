@@ -1,4 +1,5 @@
-"""MAVLink mission files and upload (docs/design.md section 9): `uavplan export` and `uavplan upload`.
+"""MAVLink mission files and upload (docs/design.md section 9): `uavplan export` and
+`uavplan upload`.
 
 Files.  ``wpl`` is QGC WPL 110 written by pymavlink's ``mavwp.MAVWPLoader`` (lat/lon with six
 decimals, about 0.1 m).  ``plan`` is a QGroundControl ``.plan`` file (QGC's

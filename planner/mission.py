@@ -1,4 +1,5 @@
-"""A plan turned into a MAVLink mission: waypoint reduction and mission items (docs/design.md section 9).
+"""A plan turned into a MAVLink mission: waypoint reduction and mission items (docs/design.md
+section 9).
 
 Pure logic, no pymavlink: :mod:`planner.mavlink` writes the files and talks to vehicles.
 

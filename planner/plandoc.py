@@ -1,5 +1,5 @@
-"""The plan document (docs/design.md section 6): what ``uavplan plan --out`` writes, what ``POST /plan``
-answers, and what the validator and the MAVLink exporter read."""
+"""The plan document (docs/design.md section 6): what ``uavplan plan --out`` writes, what
+``POST /plan`` answers, and what the validator and the MAVLink exporter read."""
 
 from __future__ import annotations
 
