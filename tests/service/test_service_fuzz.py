@@ -7,6 +7,8 @@ import json
 import random
 from concurrent.futures import ThreadPoolExecutor
 
+from tests.service.service_live import wait_idle
+
 ODD_VALUES = [
     None,
     True,
@@ -83,7 +85,10 @@ def test_mutated_requests_never_get_a_5xx(client, paper_scenario):
 
 
 def test_mutated_export_requests_never_get_a_5xx(client, paper_scenario):
-    plan = client.post("/plan", json={"scenario": paper_scenario, "max_fe": 2000}).json()
+    wait_idle(client, timeout_s=120)  # the jobs of the test before may still hold the pool
+    r = client.post("/plan", json={"scenario": paper_scenario, "max_fe": 2000})
+    assert r.status_code == 200, r.text
+    plan = r.json()
     base = {
         "plan": plan,
         "origin": {"lat": 47.0, "lon": 8.0, "alt": 400.0},
