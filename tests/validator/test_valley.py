@@ -30,14 +30,12 @@ def test_plan_with_aircraft_limits_is_flyable():
 
 
 @pytest.mark.slow
-def test_paper_plan_flies_with_the_c172x_but_not_with_its_reserve():
-    """The shipped paper scenario planned and flown end to end: about 6 simulated hours, the
-    c172x's tanks nearly dry at the goal (validator/README.md)."""
+def test_paper_plan_flies_with_the_c172x_and_keeps_its_reserve():
+    """The shipped paper scenario planned and flown end to end: about 5.7 simulated hours,
+    landing with more than the 30-minute reserve (validator/README.md)."""
     plan = make_plan(load_scenario("paper-table3"), seed=1)
     report = validate_plan(plan, "c172x")
     assert report["end"] == "goal"
     assert report["duration_s"] > 5 * 3600
-    (fuel,) = report["violations"]
-    assert fuel["limit"] == "fuel"
-    left = report["fuel"]["remaining_kg"]
-    assert 0 < left < report["fuel"]["reserve_kg"] == fuel["asked"]
+    assert report["flyable"], report["violations"]
+    assert report["fuel"]["remaining_kg"] > report["fuel"]["reserve_kg"] > 0
