@@ -22,7 +22,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from planner.errors import UserError
+from uavplan.planner.errors import UserError
 
 FOLDER = Path(__file__).resolve().parent
 

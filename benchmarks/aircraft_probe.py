@@ -13,8 +13,8 @@ import json
 import sys
 import time
 
-from aircraft import FOLDER, profile_names
-from validator.probe import probe_aircraft
+from uavplan.aircraft import FOLDER, profile_names
+from uavplan.validator.probe import probe_aircraft
 
 KEEP = (
     "min_turn_radius_m",

@@ -16,9 +16,9 @@ import tempfile
 import time
 from pathlib import Path
 
-from planner.experiment import executor_for, run_experiment, table5_markdown
-from planner.optimizers import ALGORITHMS
-from planner.scenario import load_scenario
+from uavplan.planner.experiment import executor_for, run_experiment, table5_markdown
+from uavplan.planner.optimizers import ALGORITHMS
+from uavplan.planner.scenario import load_scenario
 
 
 def main() -> int:

@@ -16,13 +16,12 @@ from pathlib import Path
 
 import numpy as np
 import pyproj
-
-from planner.geo import GeoFrame, Origin
-from planner.mavlink import export_with_mission, mavwp
-from planner.mission import spline_points_m
-from planner.plandoc import parse_plan
-from planner.planning import make_plan
-from planner.scenario import load_scenario
+from uavplan.mission.geo import GeoFrame, Origin
+from uavplan.mission.mavlink import export_with_mission, mavwp
+from uavplan.mission.waypoints import spline_points_m
+from uavplan.planner.plandoc import parse_plan
+from uavplan.planner.planning import make_plan
+from uavplan.planner.scenario import load_scenario
 
 GEOD = pyproj.Geod(ellps="WGS84")
 ORIGINS = [Origin(-33.9, 151.2, 10.0), Origin(0.0, 30.0, 1200.0), Origin(65.0, -18.0, 50.0)]

@@ -12,11 +12,11 @@ from __future__ import annotations
 import argparse
 import time
 
-from planner.geo import DEFAULT_ORIGIN
-from planner.mavlink import export_with_mission
-from planner.plandoc import parse_plan
-from planner.planning import make_plan
-from planner.scenario import load_scenario, shipped_scenarios
+from uavplan.mission.geo import DEFAULT_ORIGIN
+from uavplan.mission.mavlink import export_with_mission
+from uavplan.planner.plandoc import parse_plan
+from uavplan.planner.planning import make_plan
+from uavplan.planner.scenario import load_scenario, shipped_scenarios
 
 TOLERANCES_M = (None, 5.0, 10.0, 50.0, 100.0)
 

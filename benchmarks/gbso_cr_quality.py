@@ -14,10 +14,9 @@ import json
 import time
 
 import numpy as np
-
-from planner.optimizers import minimize
-from planner.problem import PathProblem
-from planner.scenario import parse_scenario, shipped_scenarios
+from uavplan.planner.optimizers import minimize
+from uavplan.planner.problem import PathProblem
+from uavplan.planner.scenario import parse_scenario, shipped_scenarios
 
 
 def variants(doc: dict) -> dict[str, dict]:

@@ -17,9 +17,8 @@ import time
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import numpy as np  # noqa: E402
-
-from planner.planning import make_plan  # noqa: E402
-from planner.scenario import load_scenario  # noqa: E402
+from uavplan.planner.planning import make_plan  # noqa: E402
+from uavplan.planner.scenario import load_scenario  # noqa: E402
 
 
 def main() -> None:

@@ -16,9 +16,9 @@ import numpy as np
 
 
 def one_run(algorithm: str, seed: int, max_fe: int):
-    from planner.optimizers import minimize
-    from planner.problem import PathProblem
-    from planner.scenario import load_scenario
+    from uavplan.planner.optimizers import minimize
+    from uavplan.planner.problem import PathProblem
+    from uavplan.planner.scenario import load_scenario
 
     r = minimize(PathProblem(load_scenario()), algorithm, seed=seed, max_fe=max_fe)
     return r.cost, r.violation, r.feasible_rate, r.runtime_s

@@ -96,8 +96,8 @@ def planner_alone(args) -> None:
     """The same plans in this process, no HTTP: what the service adds is the difference."""
     for var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
         os.environ.setdefault(var, "1")  # as in the service's workers; before numpy loads
-    from planner.planning import make_plan
-    from planner.scenario import load_scenario
+    from uavplan.planner.planning import make_plan
+    from uavplan.planner.scenario import load_scenario
 
     scenario = load_scenario(args.scenario)
     make_plan(scenario, max_fe=2000)

@@ -49,9 +49,9 @@ def scenario_names() -> list[str]:
 
 def run(name, algorithm, init, seed, max_fe, copies, cells) -> dict:
     """One run in a worker: the best cost, violation, FEs and time (route stage included)."""
-    from planner import planning
-    from planner.problem import PathProblem
-    from planner.scenario import Scenario
+    from uavplan.planner import planning
+    from uavplan.planner.problem import PathProblem
+    from uavplan.planner.scenario import Scenario
 
     scenario = Scenario.model_validate_json((SUITE / "scenarios" / f"{name}.json").read_text())
     problem = PathProblem(scenario)
@@ -77,8 +77,8 @@ def run(name, algorithm, init, seed, max_fe, copies, cells) -> dict:
 
 def load_best(names: list[str]) -> dict:
     """The stored table, each entry checked by evaluating its vector again."""
-    from planner.problem import PathProblem
-    from planner.scenario import Scenario
+    from uavplan.planner.problem import PathProblem
+    from uavplan.planner.scenario import Scenario
 
     table = json.loads(BEST.read_text()) if BEST.exists() else {}
     for name in list(table):
@@ -160,7 +160,7 @@ def main(argv=None) -> int:
     ap.add_argument("--report", metavar="JSON", help="only print the figures of stored --json runs")
     args = ap.parse_args(argv)
     os.environ["OPENBLAS_NUM_THREADS"] = "1"
-    from planner import planning
+    from uavplan.planner import planning
 
     copies = planning.SEED_COPIES if args.copies is None else args.copies
     cells = planning.ROUTE_OPTIONS.cells if args.cells is None else args.cells

@@ -10,12 +10,11 @@ import sys
 import time
 
 import numpy as np
-
-from planner.plandoc import parse_plan
-from planner.planning import make_plan
-from planner.scenario import load_scenario
-from validator import validate_plan
-from validator.synthetic import hand_plan
+from uavplan.planner.plandoc import parse_plan
+from uavplan.planner.planning import make_plan
+from uavplan.planner.scenario import load_scenario
+from uavplan.validator import validate_plan
+from uavplan.validator.synthetic import hand_plan
 
 
 def timed(plan, aircraft: str, label: str) -> dict:

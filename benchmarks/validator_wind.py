@@ -14,10 +14,11 @@ from __future__ import annotations
 import sys
 import time
 
-from planner.planning import make_plan
-from planner.scenario import load_scenario
+from uavplan.planner.planning import make_plan
+from uavplan.planner.scenario import load_scenario
+from uavplan.validator import Conditions, validate_plan
+
 from uavplan.commands import with_aircraft_limits
-from validator import Conditions, validate_plan
 
 WINDS = ((0.0, 0.0), (270.0, 10.0), (0.0, 10.0), (270.0, 20.0), (0.0, 20.0))
 

@@ -6,7 +6,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from planner.errors import UserError
+from uavplan.planner.errors import UserError
 
 # keys that only each kind of document has at its top level
 _MARKS = {

@@ -38,13 +38,12 @@ from pathlib import Path
 
 import numpy as np
 from scipy.stats import ranksums
-
-from planner.errors import UserError
-from planner.optimizers import ALGORITHMS
-from planner.optimizers.epsilon import eps_best
-from planner.planning import seeded_minimize, thin_history
-from planner.problem import PathProblem
-from planner.scenario import Scenario, parse_scenario
+from uavplan.planner.errors import UserError
+from uavplan.planner.optimizers import ALGORITHMS
+from uavplan.planner.optimizers.epsilon import eps_best
+from uavplan.planner.planning import seeded_minimize, thin_history
+from uavplan.planner.problem import PathProblem
+from uavplan.planner.scenario import Scenario, parse_scenario
 
 REFERENCE = "gbso-cr"
 PAPER_ORDER = ("ga", "de", "shade", "gbso", "gbso-cr")
@@ -322,7 +321,7 @@ def table5_csv(results: dict) -> str:
 
 
 def write_outputs(out: Path, scenario: Scenario, results: dict, records: dict) -> None:
-    from planner.experiment_plots import convergence_png, paths_pngs
+    from uavplan.planner.experiment_plots import convergence_png, paths_pngs
 
     write_atomic(out / "results.json", json.dumps(results, separators=(",", ":")))
     write_atomic(out / "table5.md", table5_markdown(results))

@@ -7,9 +7,8 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-
-from planner.plots import draw_map, draw_terrain_3d, plt, terrain_colorbar
-from planner.scenario import Scenario
+from uavplan.planner.plots import draw_map, draw_terrain_3d, plt, terrain_colorbar
+from uavplan.planner.scenario import Scenario
 
 GRID_POINTS = 200
 # never blue or red, the threats' colours (planner.plots.STYLE)

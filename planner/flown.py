@@ -34,10 +34,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-
-from planner.path import SplineBasis, clamped_knots
-from planner.problem import TERMS, PathProblem
-from planner.violations import worst_point_on_leg
+from uavplan.planner.path import SplineBasis, clamped_knots
+from uavplan.planner.problem import TERMS, PathProblem
+from uavplan.planner.violations import worst_point_on_leg
 
 DENSE_FACTOR = 10
 MAX_DENSE = 100_000

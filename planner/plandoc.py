@@ -7,11 +7,10 @@ from pathlib import Path
 from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
-
-from planner.documents import read_json
-from planner.errors import UserError
-from planner.flown import breaches
-from planner.scenario import Scenario, format_validation_error
+from uavplan.planner.documents import read_json
+from uavplan.planner.errors import UserError
+from uavplan.planner.flown import breaches
+from uavplan.planner.scenario import Scenario, format_validation_error
 
 Finite = Annotated[float, Field(allow_inf_nan=False)]
 Vec3 = tuple[Finite, Finite, Finite]

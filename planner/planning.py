@@ -3,14 +3,13 @@
 from __future__ import annotations
 
 import numpy as np
-
-from planner.errors import UserError
-from planner.flown import flown_check
-from planner.optimizers import minimize
-from planner.problem import CONSTRAINT_TERMS, COST_TERMS, TERMS, PathProblem
-from planner.routes import RouteOptions, seed_run
-from planner.scenario import Scenario
-from planner.violations import find_violations
+from uavplan.planner.errors import UserError
+from uavplan.planner.flown import flown_check
+from uavplan.planner.optimizers import minimize
+from uavplan.planner.problem import CONSTRAINT_TERMS, COST_TERMS, TERMS, PathProblem
+from uavplan.planner.routes import RouteOptions, seed_run
+from uavplan.planner.scenario import Scenario
+from uavplan.planner.violations import find_violations
 
 HISTORY_POINTS = 200
 SEED_COPIES = 5  # initial individuals seeded from the chosen corridor, chosen on the suite

@@ -12,8 +12,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.patches import Circle  # noqa: E402
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection  # noqa: E402
-
-from planner.scenario import Scenario  # noqa: E402
+from uavplan.planner.scenario import Scenario  # noqa: E402
 
 # one style for every picture, the mission view's too: threats are open circles (radars blue,
 # artillery red), no-fly zones a grey fill with a dark edge; paths are never blue or red
@@ -133,7 +132,7 @@ def plot_plan(doc: dict, png: str) -> None:
 
 
 def save(fig, png: str) -> None:
-    from planner.errors import UserError
+    from uavplan.planner.errors import UserError
 
     try:
         fig.savefig(png, dpi=110)

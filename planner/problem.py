@@ -47,9 +47,8 @@ from functools import cached_property
 
 import numba
 import numpy as np
-
-from planner.path import SplineBasis
-from planner.scenario import Scenario
+from uavplan.planner.path import SplineBasis
+from uavplan.planner.scenario import Scenario
 
 TERMS = ("radar", "artillery", "length", "terrain", "curvature", "climb", "no_fly")
 COST_TERMS = TERMS[:3]

@@ -40,8 +40,7 @@ from scipy import ndimage
 from scipy.interpolate import BSpline
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
-
-from planner.path import clamped_knots
+from uavplan.planner.path import clamped_knots
 
 OFFSETS = np.array(  # (di, dj): steps in x, y
     [(1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (1, -1), (-1, 1), (-1, -1)]

@@ -21,9 +21,8 @@ from pydantic import (
     field_validator,
     model_validator,
 )
-
-from planner.documents import read_json
-from planner.errors import UserError
+from uavplan.planner.documents import read_json
+from uavplan.planner.errors import UserError
 
 MAX_CONTROL_POINTS = 200
 MAX_SAMPLES = 5000
@@ -142,7 +141,7 @@ class Scenario(_Model):
 
     @cached_property
     def terrain_map(self):
-        from planner.terrain import TerrainMap
+        from uavplan.planner.terrain import TerrainMap
 
         return TerrainMap.from_scenario(self)
 
@@ -221,7 +220,7 @@ def parse_scenario(data: dict | str | bytes) -> Scenario:
 
 def shipped_scenarios() -> dict[str, Path]:
     """Names and paths of the scenarios packaged with uavplan."""
-    folder = resources.files("scenarios")
+    folder = resources.files("uavplan.scenarios")
     return {
         p.name.removesuffix(".json"): Path(str(p))
         for p in folder.iterdir()

@@ -17,8 +17,7 @@ leg), or the sample itself (curvature).
 from __future__ import annotations
 
 import numpy as np
-
-from planner.problem import TERMS, PathProblem
+from uavplan.planner.problem import TERMS, PathProblem
 
 LEG_CONSTRAINTS = ("terrain", "climb", "no_fly")
 

@@ -8,26 +8,25 @@ import re
 from contextlib import asynccontextmanager
 
 from fastapi import FastAPI
-
-from service.errors import install_error_handlers
-from service.jobs import JobStore
-from service.middleware import (
+from uavplan.service.errors import install_error_handlers
+from uavplan.service.jobs import JobStore
+from uavplan.service.middleware import (
     ApiKeyMiddleware,
     BodyGuardMiddleware,
     MethodsMiddleware,
     ShutdownMiddleware,
 )
-from service.parsing import ScenarioCache
-from service.pool import TaskPool
-from service.routes import export, geodetic, health, jobs, plan, scenarios, ui
-from service.schemas import (
+from uavplan.service.parsing import ScenarioCache
+from uavplan.service.pool import TaskPool
+from uavplan.service.routes import export, geodetic, health, jobs, plan, scenarios, ui
+from uavplan.service.schemas import (
     ExperimentRequest,
     ExportRequest,
     GeodeticRequest,
     PlanRequest,
     ValidateRequest,
 )
-from service.settings import Settings
+from uavplan.service.settings import Settings
 
 DESCRIPTION = """UAV path planning (GBSO-CR and baselines) over HTTP.
 

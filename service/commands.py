@@ -6,17 +6,15 @@ import argparse
 import copy
 
 from pydantic import ValidationError
-
-from planner.errors import UserError
-from service.settings import Settings
+from uavplan.planner.errors import UserError
+from uavplan.service.settings import Settings
 
 
 def serve_command(args: argparse.Namespace) -> int:
     import uvicorn
-
-    from service.app import create_app
-    from service.memory import return_freed_memory
-    from service.protocol import protocol_class
+    from uavplan.service.app import create_app
+    from uavplan.service.memory import return_freed_memory
+    from uavplan.service.protocol import protocol_class
 
     try:
         settings = Settings()

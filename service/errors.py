@@ -10,9 +10,8 @@ from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse, Response
 from starlette.exceptions import HTTPException as StarletteHTTPException
 from starlette.requests import ClientDisconnect
-
-from planner.errors import UserError
-from service.pool import PoolFull, TaskCancelled, WorkerLost
+from uavplan.planner.errors import UserError
+from uavplan.service.pool import PoolFull, TaskCancelled, WorkerLost
 
 log = logging.getLogger("uavplan.service")
 

@@ -8,10 +8,10 @@ import time
 import uuid
 from dataclasses import dataclass, field
 
-from planner.errors import UserError
-from service.errors import NotFound
-from service.pool import TaskCancelled, TaskPool
-from service.settings import Settings
+from uavplan.planner.errors import UserError
+from uavplan.service.errors import NotFound
+from uavplan.service.pool import TaskCancelled, TaskPool
+from uavplan.service.settings import Settings
 
 FINISHED = frozenset({"done", "failed", "cancelled"})
 VIEW_FIELDS = "id kind state progress result error created_at started_at finished_at".split()

@@ -9,8 +9,7 @@ import logging
 import re
 
 from starlette.responses import Response
-
-from service.errors import CLOSE, BodyTimeout, BodyTooLarge, message
+from uavplan.service.errors import CLOSE, BodyTimeout, BodyTooLarge, message
 
 log = logging.getLogger("uavplan.service")
 

@@ -13,13 +13,12 @@ from fastapi import Request
 from fastapi.concurrency import run_in_threadpool
 from fastapi.exceptions import RequestValidationError
 from pydantic import BaseModel, ValidationError
-
-from planner.scenario import Scenario
-from service.caches import ByteBudgetCache
-from service.errors import UnsupportedMediaType, user_error
-from service.schemas import ExperimentRequest, PlanRequest
-from service.settings import Settings
-from service.tasks import lean
+from uavplan.planner.scenario import Scenario
+from uavplan.service.caches import ByteBudgetCache
+from uavplan.service.errors import UnsupportedMediaType, user_error
+from uavplan.service.schemas import ExperimentRequest, PlanRequest
+from uavplan.service.settings import Settings
+from uavplan.service.tasks import lean
 
 
 class ScenarioCache(ByteBudgetCache):

@@ -19,9 +19,9 @@ import threading
 import time
 import uuid
 
-from service.procpool import ProcessPool, WorkerLost
-from service.settings import Settings
-from service.worker import DaskReporter, TaskCancelled, cancel_event_name, run_task
+from uavplan.service.procpool import ProcessPool, WorkerLost
+from uavplan.service.settings import Settings
+from uavplan.service.worker import DaskReporter, TaskCancelled, cancel_event_name, run_task
 
 log = logging.getLogger("uavplan.service")
 

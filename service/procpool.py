@@ -28,7 +28,7 @@ from dataclasses import dataclass, field
 from multiprocessing import resource_tracker
 from multiprocessing.connection import wait
 
-from service.worker import TaskCancelled, worker_main
+from uavplan.service.worker import TaskCancelled, worker_main
 
 log = logging.getLogger("uavplan.service")
 

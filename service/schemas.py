@@ -5,13 +5,12 @@ from __future__ import annotations
 from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator
-
-from aircraft import profile_names
-from planner.geo import Origin
-from planner.mission import DEFAULT_MAX_ITEMS, END_ACTIONS
-from planner.optimizers import ALGORITHMS
-from planner.plandoc import PlanDocument
-from planner.scenario import Bounds, Finite, Scenario
+from uavplan.aircraft import profile_names
+from uavplan.mission.geo import Origin
+from uavplan.mission.waypoints import DEFAULT_MAX_ITEMS, END_ACTIONS
+from uavplan.planner.optimizers import ALGORITHMS
+from uavplan.planner.plandoc import PlanDocument
+from uavplan.planner.scenario import Bounds, Finite, Scenario
 
 Algorithm = Literal[tuple(ALGORITHMS)]  # type: ignore[valid-type]
 JobState = Literal["queued", "running", "done", "failed", "cancelled"]
@@ -113,7 +112,7 @@ LocalPoint = tuple[Finite, Finite]
 
 class GeodeticRequest(BaseModel):
     """``POST /geodetic``: local scenario points to latitude and longitude, in the projection the
-    exporter and the validator use (``planner.geo.GeoFrame``, centred on the bounds)."""
+    exporter and the validator use (``mission.geo.GeoFrame``, centred on the bounds)."""
 
     model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
 

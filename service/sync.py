@@ -6,8 +6,7 @@ from __future__ import annotations
 import asyncio
 
 from fastapi import Request
-
-from service.errors import RequestTimeout
+from uavplan.service.errors import RequestTimeout
 
 CLIENT_GONE = object()
 

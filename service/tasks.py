@@ -7,12 +7,11 @@ import hashlib
 import json
 
 from pydantic import ValidationError
-
-from planner.errors import UserError
-from planner.planning import make_plan
-from planner.scenario import Scenario
-from service.caches import ByteBudgetCache
-from service.schemas import PlanResponse
+from uavplan.planner.errors import UserError
+from uavplan.planner.planning import make_plan
+from uavplan.planner.scenario import Scenario
+from uavplan.service.caches import ByteBudgetCache
+from uavplan.service.schemas import PlanResponse
 
 # per worker process; its budget is set from UAVPLAN_TERRAIN_CACHE_BYTES when the worker starts
 terrain_cache = ByteBudgetCache(96 << 20)
@@ -65,9 +64,9 @@ def validate_task(
 ) -> dict:
     """The flyability report; with ``mission``, of the mission exported with the default
     options at ``origin`` (the default origin when none is given), flown leg by leg."""
-    from planner.geo import DEFAULT_ORIGIN
-    from planner.mission import build_mission
-    from validator import Conditions, validate_plan
+    from uavplan.mission.geo import DEFAULT_ORIGIN
+    from uavplan.mission.waypoints import build_mission
+    from uavplan.validator import Conditions, validate_plan
 
     plan = plan.model_copy(update={"scenario": _with_terrain(plan.scenario)})
     items = build_mission(plan, origin or DEFAULT_ORIGIN).items if mission else None
@@ -84,7 +83,7 @@ def validate_task(
 
 def export_task(plan, origin, fmt: str, progress=None, **options) -> tuple[str, str, str, list]:
     """(content, media type, file name, the exporter's notes)."""
-    from planner.mavlink import export_with_mission
+    from uavplan.mission.mavlink import export_with_mission
 
     plan = plan.model_copy(update={"scenario": _with_terrain(plan.scenario)})
     content, media_type, filename, mission = export_with_mission(plan, origin, fmt, **options)
@@ -94,7 +93,7 @@ def export_task(plan, origin, fmt: str, progress=None, **options) -> tuple[str, 
 def experiment_task(scenario: Scenario, *, algorithms, runs: int, max_fe: int, progress=None):
     """The runs one after another in this worker (the pool's other workers serve others),
     reporting progress and honouring cancellation between runs."""
-    from planner.experiment import aggregate, run_one
+    from uavplan.planner.experiment import aggregate, run_one
 
     doc = scenario.model_dump(mode="json")
     wanted = [(a, seed) for seed in range(1, runs + 1) for a in algorithms]

@@ -69,8 +69,8 @@ def worker_main(conn, warm_up: bool, terrain_cache_bytes: int) -> None:
     """A local worker: warm up, say "ready", then run tasks from the pipe until told to stop
     or the server goes away (the pipe closes)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C reaches the group; the server decides
-    from service import tasks
-    from service.memory import return_freed_memory
+    from uavplan.service import tasks
+    from uavplan.service.memory import return_freed_memory
 
     return_freed_memory()
     tasks.terrain_cache.budget = terrain_cache_bytes
@@ -108,8 +108,8 @@ def _answer(conn, answer: tuple) -> None:
 def _warm_up() -> None:
     """Load (or compile) the numba kernels now, so the first request is not the slow one."""
     try:
-        from planner.planning import make_plan
-        from planner.scenario import load_scenario
+        from uavplan.planner.planning import make_plan
+        from uavplan.planner.scenario import load_scenario
 
         make_plan(load_scenario(), max_fe=200)
     except Exception as err:  # a worker that cannot warm up still serves; the task will tell

@@ -10,8 +10,8 @@ from __future__ import annotations
 import argparse
 import sys
 
-from planner.errors import UserError
-from planner.optimizers import ALGORITHMS
+from uavplan.planner.errors import UserError
+from uavplan.planner.optimizers import ALGORITHMS
 
 ALGORITHM_NAMES = tuple(ALGORITHMS)
 MAX_FE = 10_000_000
@@ -155,7 +155,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = _parser(sub, "validate", "fly a plan in JSBSim and judge whether it is flyable")
     p.add_argument("plan", metavar="PLAN.json")
     p.add_argument("--aircraft", default="c172x", help="aircraft profile")
-    p.add_argument("--origin", help=f"{ORIGIN_HELP} (default: 47,8,0, planner.geo.DEFAULT_ORIGIN)")
+    p.add_argument("--origin", help=f"{ORIGIN_HELP} (default: 47,8,0, mission.geo.DEFAULT_ORIGIN)")
     p.add_argument(
         "--wind",
         metavar="FROM_DEG/SPEED_MS",
@@ -238,31 +238,31 @@ def _experiment(args):
 
 
 def _validate(args):
-    from validator.commands import validate_command
+    from uavplan.validator.commands import validate_command
 
     return validate_command(args)
 
 
 def _aircraft(args):
-    from validator.commands import aircraft_command
+    from uavplan.validator.commands import aircraft_command
 
     return aircraft_command(args)
 
 
 def _export(args):
-    from planner.mavlink import export_command
+    from uavplan.mission.mavlink import export_command
 
     return export_command(args)
 
 
 def _upload(args):
-    from planner.mavlink import upload_command
+    from uavplan.mission.mavlink import upload_command
 
     return upload_command(args)
 
 
 def _serve(args):
-    from service.commands import serve_command
+    from uavplan.service.commands import serve_command
 
     return serve_command(args)
 

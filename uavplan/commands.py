@@ -6,12 +6,17 @@ import json
 import sys
 from pathlib import Path
 
-from planner.errors import UserError
-from planner.experiment import executor_for, parse_algorithms, run_experiment, table5_markdown
-from planner.optimizers import ALGORITHMS
-from planner.plandoc import flown_feasible, summary
-from planner.planning import make_plan
-from planner.scenario import Scenario, load_scenario
+from uavplan.planner.errors import UserError
+from uavplan.planner.experiment import (
+    executor_for,
+    parse_algorithms,
+    run_experiment,
+    table5_markdown,
+)
+from uavplan.planner.optimizers import ALGORITHMS
+from uavplan.planner.plandoc import flown_feasible, summary
+from uavplan.planner.planning import make_plan
+from uavplan.planner.scenario import Scenario, load_scenario
 
 
 def plan_command(args) -> int:
@@ -22,7 +27,7 @@ def plan_command(args) -> int:
         doc = make_plan(scenario, args.algorithm, args.seed, args.max_fe, progress, args.init)
     write_json(doc, args.out)
     if args.plot:
-        from planner.plots import plot_plan
+        from uavplan.planner.plots import plot_plan
 
         plot_plan(doc, args.plot)
     print(
@@ -72,7 +77,7 @@ def _refuse_other_experiment(out: Path, scenario: str, max_fe: int, init: str) -
 def with_aircraft_limits(scenario: Scenario, aircraft: str) -> Scenario:
     """The scenario with its ``uav`` curvature and climb limits taken from the aircraft, at the
     scenario's altitude band (its bounds' z, read as metres above MSL)."""
-    from validator import planning_limits
+    from uavplan.validator import planning_limits
 
     band = tuple(v * scenario.metres_per_unit for v in scenario.bounds.z)
     limits = planning_limits(aircraft, scenario.unit, band)

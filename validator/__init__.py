@@ -12,12 +12,11 @@ import math
 from pathlib import Path
 
 import numpy as np
-
-from aircraft import load_profile
-from planner.errors import UserError
-from planner.geo import DEFAULT_ORIGIN, GeoFrame, Origin
-from planner.plandoc import parse_plan
-from validator.conditions import STILL_AIR, Conditions
+from uavplan.aircraft import load_profile
+from uavplan.mission.geo import DEFAULT_ORIGIN, GeoFrame, Origin
+from uavplan.planner.errors import UserError
+from uavplan.planner.plandoc import parse_plan
+from uavplan.validator.conditions import STILL_AIR, Conditions
 
 # How far outside the scenario's bounds a control point may lie, in bounds' extents.
 BOUNDS_SLACK = 0.5
@@ -46,18 +45,18 @@ def validate_plan(
 ) -> dict:
     """Fly ``plan`` (a :class:`planner.plandoc.PlanDocument`, or its dict or JSON) with
     ``aircraft`` in ``conditions`` (default still air) and return the flyability report.
-    ``origin`` places local (0, 0, 0) on the globe (default ``planner.geo.DEFAULT_ORIGIN``), in
-    the exporter's frame of the scenario (``planner.geo.GeoFrame.for_scenario``);
+    ``origin`` places local (0, 0, 0) on the globe (default ``mission.geo.DEFAULT_ORIGIN``), in
+    the exporter's frame of the scenario (``mission.geo.GeoFrame.for_scenario``);
     ``progress(sim_seconds_done, sim_seconds_estimated)`` is called about once per simulated
     minute.  A plan that does not belong to its own scenario is refused (UserError).
 
     With ``mission`` (a ``.waypoints`` or ``.plan`` file's path, or its mission items), the
     exported mission is flown instead of the spline, leg by leg as an autopilot flies it
     (:mod:`validator.mission`), and the report's ``mission`` says so."""
-    from validator.flight import fly
-    from validator.reference import ReferencePath
-    from validator.report import build_report
-    from validator.sim import quiet_stdout
+    from uavplan.validator.flight import fly
+    from uavplan.validator.reference import ReferencePath
+    from uavplan.validator.report import build_report
+    from uavplan.validator.sim import quiet_stdout
 
     if isinstance(plan, dict | str | bytes):
         plan = parse_plan(plan)
@@ -75,7 +74,7 @@ def validate_plan(
 
     guide, about = ref, None
     if mission is not None:
-        from validator.mission import MissionGuide, load_mission, mission_route
+        from uavplan.validator.mission import MissionGuide, load_mission, mission_route
 
         items = load_mission(mission) if isinstance(mission, str | Path) else list(mission)
         points, radii, about = mission_route(items, plan, origin)
@@ -160,7 +159,7 @@ def planning_limits(aircraft: str, unit: str, band_m: tuple[float, float] | None
     lag in entering turns and climbs, for the spline's curvature between the planner's samples,
     and for the airspeed lost in a climbing turn.
     """
-    from validator.envelope import band_limits
+    from uavplan.validator.envelope import band_limits
 
     if unit not in ("m", "km"):
         raise UserError(f"unit: expected 'm' or 'km', got {unit!r}")

@@ -6,18 +6,18 @@ import json
 import sys
 from pathlib import Path
 
-from aircraft import load_profile
-from planner.errors import UserError
-from planner.geo import Origin
-from planner.plandoc import load_plan
-from validator.conditions import Conditions
+from uavplan.aircraft import load_profile
+from uavplan.mission.geo import Origin
+from uavplan.planner.errors import UserError
+from uavplan.planner.plandoc import load_plan
+from uavplan.validator.conditions import Conditions
 
 DEFAULT_AIRCRAFT = "c172x"
 
 
 def validate_command(args) -> int:
     """Fly PLAN.json and write the report; exit 0 when flyable, 1 when not."""
-    from validator import validate_plan
+    from uavplan.validator import validate_plan
 
     plan = load_plan(args.plan)
     aircraft = args.aircraft or DEFAULT_AIRCRAFT
@@ -36,7 +36,7 @@ def validate_command(args) -> int:
 
 def aircraft_command(args) -> int:
     """Probe the aircraft's limits in JSBSim and print them."""
-    from validator.probe import probe_aircraft
+    from uavplan.validator.probe import probe_aircraft
 
     profile = load_profile(args.name)
     probed = probe_aircraft(args.name)

@@ -16,7 +16,7 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass
 
-from planner.errors import UserError
+from uavplan.planner.errors import UserError
 
 FT = 0.3048
 KT = 0.514444

@@ -32,11 +32,10 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-
-from validator.conditions import STILL_AIR
-from validator.reference import ReferencePath
-from validator.sim import FT, G, finite_state
-from validator.start import start_flight
+from uavplan.validator.conditions import STILL_AIR
+from uavplan.validator.reference import ReferencePath
+from uavplan.validator.sim import FT, G, finite_state
+from uavplan.validator.start import start_flight
 
 STALL_S = 1.0
 TIMEOUT_FACTOR = 2.0

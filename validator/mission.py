@@ -1,8 +1,8 @@
 """Flying an exported mission file as an autopilot flies it (``uavplan validate --mission FILE``).
 
-The file (``.waypoints`` or ``.plan``, read by :func:`planner.mavlink.read_mission_file`) is put
+The file (``.waypoints`` or ``.plan``, read by :func:`mission.mavlink.read_mission_file`) is put
 back into the plan's local frame with the exporter's own projection
-(:class:`planner.geo.GeoFrame` of the plan's scenario at ``--origin``), its altitudes read as the
+(:class:`mission.geo.GeoFrame` of the plan's scenario at ``--origin``), its altitudes read as the
 autopilot reads them: ``MAV_FRAME_GLOBAL`` above mean sea level, ``MAV_FRAME_GLOBAL_RELATIVE_ALT``
 above home (item 0).  Then, as ArduPlane does:
 
@@ -31,10 +31,8 @@ import math
 from pathlib import Path
 
 import numpy as np
-
-from planner.errors import UserError
-from planner.geo import GeoFrame
-from planner.mission import (
+from uavplan.mission.geo import GeoFrame
+from uavplan.mission.waypoints import (
     DEFAULT_ACCEPTANCE_RADIUS_M,
     MAV_CMD_NAV_LAND,
     MAV_CMD_NAV_LOITER_UNLIM,
@@ -44,6 +42,7 @@ from planner.mission import (
     MAV_FRAME_GLOBAL,
     MAV_FRAME_GLOBAL_RELATIVE_ALT,
 )
+from uavplan.planner.errors import UserError
 
 END_ACTIONS = {
     MAV_CMD_NAV_LOITER_UNLIM: "loiter",
@@ -138,6 +137,6 @@ def _altitude_msl(item, home, k: int) -> float:
 
 
 def load_mission(path: str | Path):
-    from planner.mavlink import read_mission_file
+    from uavplan.mission.mavlink import read_mission_file
 
     return read_mission_file(path)["mission"]

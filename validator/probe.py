@@ -22,12 +22,11 @@ import math
 
 import jsbsim
 import numpy as np
-
-from aircraft import load_profile
-from planner.geo import DEFAULT_ORIGIN
-from validator.flight import protection_speeds
-from validator.sim import G
-from validator.start import start_flight
+from uavplan.aircraft import load_profile
+from uavplan.mission.geo import DEFAULT_ORIGIN
+from uavplan.validator.flight import protection_speeds
+from uavplan.validator.sim import G
+from uavplan.validator.start import start_flight
 
 PROBE_ALTITUDE_M = 300.0
 ENVELOPE_ALTITUDES_M = (0.0, 1500.0, 3000.0)
@@ -41,7 +40,7 @@ def probe_aircraft(name: str, envelope: bool = False) -> dict:
     """The limits at ``PROBE_ALTITUDE_M``; with ``envelope``, also the table at
     ``ENVELOPE_ALTITUDES_M`` (``envelope``) and, where the profile names a book figure
     (``book_climb``), the full-throttle climb rate at the book's speed and altitude beside it."""
-    from validator.sim import quiet_stdout
+    from uavplan.validator.sim import quiet_stdout
 
     profile = load_profile(name)
     with quiet_stdout():

@@ -11,8 +11,7 @@ import math
 
 import numpy as np
 from scipy.interpolate import BSpline
-
-from planner.path import clamped_knots
+from uavplan.planner.path import clamped_knots
 
 # Dense sampling: points this far apart (metres), at most this many in all.
 DEFAULT_SPACING_M = 2.0

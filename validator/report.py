@@ -42,11 +42,10 @@ from __future__ import annotations
 import math
 
 import numpy as np
-
-from planner.problem import inside_length
-from validator.envelope import limits_at
-from validator.flight import FlightLog
-from validator.reference import ReferencePath
+from uavplan.planner.problem import inside_length
+from uavplan.validator.envelope import limits_at
+from uavplan.validator.flight import FlightLog
+from uavplan.validator.reference import ReferencePath
 
 WINDOW_S = 1.0
 WINDOW_STEPS = 3

@@ -1,7 +1,7 @@
-"""One JSBSim aircraft, placed in the local frame of ``planner.geo`` and read back in it.
+"""One JSBSim aircraft, placed in the local frame of ``mission.geo`` and read back in it.
 
-The frame is the plan's :class:`planner.geo.GeoFrame` (the exporter's), or the frame centred at an
-:class:`planner.geo.Origin` where there is no scenario (the aircraft probe).
+The frame is the plan's :class:`mission.geo.GeoFrame` (the exporter's), or the frame centred at an
+:class:`mission.geo.Origin` where there is no scenario (the aircraft probe).
 
 Local x east, y north, z up in metres; ``origin.alt`` is the height above MSL of z = 0.  The
 aircraft is flown by its controls only (aileron, elevator, rudder, throttle): nothing here writes
@@ -20,9 +20,8 @@ from dataclasses import dataclass
 
 import jsbsim
 import numpy as np
-
-from aircraft import model_folder
-from planner.geo import GeoFrame, Origin, as_frame
+from uavplan.aircraft import model_folder
+from uavplan.mission.geo import GeoFrame, Origin, as_frame
 
 FT = 0.3048
 GROUND_BELOW_M = 2000.0

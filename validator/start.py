@@ -18,11 +18,10 @@ from __future__ import annotations
 import math
 
 import jsbsim
-
-from planner.errors import UserError
-from validator.autopilot import Autopilot
-from validator.conditions import STILL_AIR
-from validator.sim import FT, Sim, quiet_stdout
+from uavplan.planner.errors import UserError
+from uavplan.validator.autopilot import Autopilot
+from uavplan.validator.conditions import STILL_AIR
+from uavplan.validator.sim import FT, Sim, quiet_stdout
 
 LB = 0.45359237
 SETTLE_S = 40.0

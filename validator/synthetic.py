@@ -10,10 +10,9 @@ of exactly this path.
 from __future__ import annotations
 
 import numpy as np
-
-from planner.plandoc import PlanDocument, parse_plan
-from planner.problem import CONSTRAINT_TERMS, COST_TERMS, TERMS, PathProblem
-from planner.scenario import Scenario, parse_scenario
+from uavplan.planner.plandoc import PlanDocument, parse_plan
+from uavplan.planner.problem import CONSTRAINT_TERMS, COST_TERMS, TERMS, PathProblem
+from uavplan.planner.scenario import Scenario, parse_scenario
 
 
 def hand_plan(scenario: Scenario | dict, free_points) -> PlanDocument:

@@ -32,10 +32,9 @@ from types import SimpleNamespace
 
 import numpy as np
 from scipy import ndimage
-
-from planner.routes import build_grid
-from planner.scenario import MAX_THREATS, Bounds, PeaksTerrain, Scenario
-from planner.terrain import TerrainMap
+from uavplan.planner.routes import build_grid
+from uavplan.planner.scenario import MAX_THREATS, Bounds, PeaksTerrain, Scenario
+from uavplan.planner.terrain import TerrainMap
 
 OUT = Path(__file__).parent / "scenarios"
 DIRECTIONS = ("E", "NE", "N", "NW", "W", "SW", "S", "SE")

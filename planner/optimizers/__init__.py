@@ -6,20 +6,20 @@ from __future__ import annotations
 
 import importlib
 
-from planner.optimizers.base import OptimizeResult, Problem
+from uavplan.planner.optimizers.base import OptimizeResult, Problem
 
 # name -> "module:function", imported on first use
 ALGORITHMS = {
-    "gbso-cr": "planner.optimizers.gbso_cr:gbso_cr",
-    "gbso": "planner.optimizers.gbso:gbso",
-    "ga": "planner.optimizers.ga:ga",
-    "de": "planner.optimizers.de:de",
-    "shade": "planner.optimizers.shade:shade",
+    "gbso-cr": "uavplan.planner.optimizers.gbso_cr:gbso_cr",
+    "gbso": "uavplan.planner.optimizers.gbso:gbso",
+    "ga": "uavplan.planner.optimizers.ga:ga",
+    "de": "uavplan.planner.optimizers.de:de",
+    "shade": "uavplan.planner.optimizers.shade:shade",
 }
 
 
 def get_optimizer(name: str):
-    from planner.errors import UserError
+    from uavplan.planner.errors import UserError
 
     if name not in ALGORITHMS:
         raise UserError(f"algorithm: unknown {name!r}; choose from {', '.join(ALGORITHMS)}")

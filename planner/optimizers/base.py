@@ -14,8 +14,7 @@ from dataclasses import dataclass, field
 from typing import Protocol
 
 import numpy as np
-
-from planner.optimizers.epsilon import eps_better
+from uavplan.planner.optimizers.epsilon import eps_better
 
 
 class Problem(Protocol):

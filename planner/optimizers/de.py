@@ -16,9 +16,14 @@ in every optimizer here, so that per-variable operators combine like with like.
 from __future__ import annotations
 
 import numpy as np
-
-from planner.optimizers.base import Budget, OptimizeResult, Problem, canonical, initial_population
-from planner.optimizers.epsilon import DEFAULT_SCHEDULE, EpsilonSchedule, eps_better
+from uavplan.planner.optimizers.base import (
+    Budget,
+    OptimizeResult,
+    Problem,
+    canonical,
+    initial_population,
+)
+from uavplan.planner.optimizers.epsilon import DEFAULT_SCHEDULE, EpsilonSchedule, eps_better
 
 
 def de(

@@ -24,9 +24,14 @@ in every optimizer here, so that per-variable operators combine like with like.
 from __future__ import annotations
 
 import numpy as np
-
-from planner.optimizers.base import Budget, OptimizeResult, Problem, canonical, initial_population
-from planner.optimizers.epsilon import DEFAULT_SCHEDULE, EpsilonSchedule, eps_order
+from uavplan.planner.optimizers.base import (
+    Budget,
+    OptimizeResult,
+    Problem,
+    canonical,
+    initial_population,
+)
+from uavplan.planner.optimizers.epsilon import DEFAULT_SCHEDULE, EpsilonSchedule, eps_order
 
 
 def ga(

@@ -34,8 +34,7 @@ population"):
 from __future__ import annotations
 
 import numpy as np
-
-from planner.optimizers.base import (
+from uavplan.planner.optimizers.base import (
     Budget,
     OptimizeResult,
     Problem,
@@ -43,8 +42,8 @@ from planner.optimizers.base import (
     initial_population,
     one_to_one,
 )
-from planner.optimizers.bso import bso_donors, step_size
-from planner.optimizers.epsilon import DEFAULT_SCHEDULE, EpsilonSchedule, eps_order
+from uavplan.planner.optimizers.bso import bso_donors, step_size
+from uavplan.planner.optimizers.epsilon import DEFAULT_SCHEDULE, EpsilonSchedule, eps_order
 
 
 def gbso(

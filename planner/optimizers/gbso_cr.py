@@ -47,8 +47,7 @@ GBSO-CR's median lower than GBSO's, so the defaults above stay.
 from __future__ import annotations
 
 import numpy as np
-
-from planner.optimizers.base import (
+from uavplan.planner.optimizers.base import (
     Budget,
     OptimizeResult,
     Problem,
@@ -56,8 +55,8 @@ from planner.optimizers.base import (
     initial_population,
     one_to_one,
 )
-from planner.optimizers.bso import bso_donors, step_size
-from planner.optimizers.epsilon import DEFAULT_SCHEDULE, EpsilonSchedule, eps_order
+from uavplan.planner.optimizers.bso import bso_donors, step_size
+from uavplan.planner.optimizers.epsilon import DEFAULT_SCHEDULE, EpsilonSchedule, eps_order
 
 
 def gbso_cr(

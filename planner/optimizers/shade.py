@@ -33,10 +33,20 @@ in every optimizer here, so that per-variable operators combine like with like.
 from __future__ import annotations
 
 import numpy as np
-
-from planner.optimizers.base import Budget, OptimizeResult, Problem, canonical, initial_population
-from planner.optimizers.de import binomial_crossover
-from planner.optimizers.epsilon import DEFAULT_SCHEDULE, EpsilonSchedule, eps_better, eps_order
+from uavplan.planner.optimizers.base import (
+    Budget,
+    OptimizeResult,
+    Problem,
+    canonical,
+    initial_population,
+)
+from uavplan.planner.optimizers.de import binomial_crossover
+from uavplan.planner.optimizers.epsilon import (
+    DEFAULT_SCHEDULE,
+    EpsilonSchedule,
+    eps_better,
+    eps_order,
+)
 
 
 def shade(

@@ -2,11 +2,10 @@ import json
 from urllib.parse import quote
 
 from fastapi import APIRouter, HTTPException, Request, Response
-
-from planner.mission import ExportRefused, check_exportable
-from service.parsing import read_plan_carrier
-from service.routes.plan import TIMEOUT
-from service.schemas import (
+from uavplan.mission.waypoints import ExportRefused, check_exportable
+from uavplan.service.parsing import read_plan_carrier
+from uavplan.service.routes.plan import TIMEOUT
+from uavplan.service.schemas import (
     BODY_RESPONSES,
     UNAUTHORIZED,
     WORK_RESPONSES,
@@ -14,8 +13,8 @@ from service.schemas import (
     ExportRequest,
     body_ref,
 )
-from service.sync import CLIENT_GONE, run_for_request
-from service.tasks import export_task, lean_plan
+from uavplan.service.sync import CLIENT_GONE, run_for_request
+from uavplan.service.tasks import export_task, lean_plan
 
 router = APIRouter(tags=["export"], responses=UNAUTHORIZED)
 

@@ -1,11 +1,10 @@
 import numpy as np
 from fastapi import APIRouter, Request
 from fastapi.concurrency import run_in_threadpool
-
-from planner.geo import GeoFrame
-from service.errors import user_error
-from service.parsing import read_body
-from service.schemas import (
+from uavplan.mission.geo import GeoFrame
+from uavplan.service.errors import user_error
+from uavplan.service.parsing import read_body
+from uavplan.service.schemas import (
     BODY_RESPONSES,
     UNAUTHORIZED,
     GeodeticRequest,

@@ -1,8 +1,7 @@
 from fastapi import APIRouter, Request
 from fastapi.responses import JSONResponse
-
-from service.jobs import FINISHED
-from service.schemas import Health, _error
+from uavplan.service.jobs import FINISHED
+from uavplan.service.schemas import Health, _error
 
 router = APIRouter(tags=["health"])
 

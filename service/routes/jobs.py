@@ -1,8 +1,7 @@
 from fastapi import APIRouter, Request, Response
-
-from service.parsing import read_experiment_request, read_plan_carrier, read_plan_request
-from service.routes.plan import PLAN_BODY, plan_options
-from service.schemas import (
+from uavplan.service.parsing import read_experiment_request, read_plan_carrier, read_plan_request
+from uavplan.service.routes.plan import PLAN_BODY, plan_options
+from uavplan.service.schemas import (
     BODY_RESPONSES,
     NOT_FOUND,
     UNAUTHORIZED,
@@ -12,7 +11,7 @@ from service.schemas import (
     ValidateRequest,
     body_ref,
 )
-from service.tasks import experiment_task, lean, lean_plan, plan_task, validate_task
+from uavplan.service.tasks import experiment_task, lean, lean_plan, plan_task, validate_task
 
 router = APIRouter(prefix="/jobs", tags=["jobs"], responses=UNAUTHORIZED)
 SUBMIT_RESPONSES = {**BODY_RESPONSES, **WORK_RESPONSES}

@@ -1,8 +1,7 @@
 from fastapi import APIRouter, Request, Response
 from fastapi.responses import JSONResponse
-
-from service.parsing import read_plan_request
-from service.schemas import (
+from uavplan.service.parsing import read_plan_request
+from uavplan.service.schemas import (
     BODY_RESPONSES,
     UNAUTHORIZED,
     WORK_RESPONSES,
@@ -10,8 +9,8 @@ from service.schemas import (
     PlanResponse,
     body_ref,
 )
-from service.sync import CLIENT_GONE, run_for_request
-from service.tasks import lean, plan_task
+from uavplan.service.sync import CLIENT_GONE, run_for_request
+from uavplan.service.tasks import lean, plan_task
 
 router = APIRouter(tags=["plan"])
 

@@ -1,10 +1,9 @@
 from functools import lru_cache
 
 from fastapi import APIRouter
-
-from planner.scenario import Scenario, load_scenario, shipped_scenarios
-from service.errors import NotFound
-from service.schemas import NOT_FOUND, UNAUTHORIZED, ScenarioList
+from uavplan.planner.scenario import Scenario, load_scenario, shipped_scenarios
+from uavplan.service.errors import NotFound
+from uavplan.service.schemas import NOT_FOUND, UNAUTHORIZED, ScenarioList
 
 router = APIRouter(prefix="/scenarios", tags=["scenarios"], responses=UNAUTHORIZED)
 

@@ -6,8 +6,7 @@ from pathlib import Path
 
 from fastapi import APIRouter
 from fastapi.responses import FileResponse
-
-from service.errors import NotFound
+from uavplan.service.errors import NotFound
 
 STATIC = Path(__file__).resolve().parent.parent / "static"
 NO_CACHE = {"Cache-Control": "no-cache"}  # a restarted server may serve a newer page

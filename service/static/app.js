@@ -304,15 +304,11 @@ function init() {
   $("export-keep").addEventListener("click", hideWarning);
   $("export-format").addEventListener("change", hideWarning);
   const flightUi = {
-    busy: (on) => busy("validate", on),
+    busy: (on) => (on && (clearFlight(), redraw()), busy("validate", on)), // a new flight: no old
     progress: (job, what) => showProgress("validate", job, what),
     done: setReport,
   };
-  $("validate-btn").addEventListener("click", () => {
-    clearFlight(); // the last flight's track and report are not of the flight now asked for
-    redraw();
-    validate(state, state.features, flightUi);
-  });
+  $("validate-btn").addEventListener("click", () => validate(state, state.features, flightUi));
   $("validate-cancel").addEventListener("click", () => cancelJob("validate"));
   initMap(state, (x, y, k) => onMapPointer(state, x, y, k));
   initProfile((k) => onProfileSample(state, k));

@@ -2,8 +2,7 @@ import copy
 import json
 
 import pytest
-
-from planner.scenario import shipped_scenarios
+from uavplan.planner.scenario import shipped_scenarios
 
 
 @pytest.fixture

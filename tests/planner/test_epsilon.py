@@ -1,7 +1,6 @@
 import numpy as np
 import pytest
-
-from planner.optimizers.epsilon import EpsilonSchedule, eps_best, eps_better, eps_order
+from uavplan.planner.optimizers.epsilon import EpsilonSchedule, eps_best, eps_better, eps_order
 
 # (fa, va, fb, vb, eps) -> a <_eps b
 TRUTH = [

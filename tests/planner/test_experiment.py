@@ -7,9 +7,8 @@ import json
 import numpy as np
 import pytest
 from scipy.stats import ranksums
-
-from planner.errors import UserError
-from planner.experiment import (
+from uavplan.planner.errors import UserError
+from uavplan.planner.experiment import (
     aggregate,
     executor_for,
     mark,
@@ -17,7 +16,8 @@ from planner.experiment import (
     run_experiment,
     table5_rows,
 )
-from planner.scenario import load_scenario
+from uavplan.planner.scenario import load_scenario
+
 from uavplan.cli import main
 
 ALGORITHMS = ["gbso-cr", "gbso", "ga", "de", "shade"]

@@ -7,14 +7,14 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from uavplan.mission.mavlink import export_with_mission
+from uavplan.mission.waypoints import ExportRefused
+from uavplan.planner.flown import breaches, flown_check
+from uavplan.planner.plandoc import flown_feasible, parse_plan, summary
+from uavplan.planner.problem import PathProblem
+from uavplan.planner.scenario import load_scenario, parse_scenario
 
-from planner.flown import breaches, flown_check
-from planner.mavlink import export_with_mission
-from planner.mission import ExportRefused
-from planner.plandoc import flown_feasible, parse_plan, summary
-from planner.problem import PathProblem
-from planner.scenario import load_scenario, parse_scenario
-from tests.planner.test_mission import ORIGIN, _cli, hand_laid_plan, paper_plan
+from tests.mission.test_waypoints import ORIGIN, _cli, hand_laid_plan, paper_plan
 
 RED_12 = Path(__file__).parent / "fixtures" / "red-12.json"
 # The best path gbso-cr seed 1 found for red-12 in 20 000 FEs (routes init) when the tester

@@ -1,10 +1,9 @@
 import numpy as np
 import pytest
-
-from planner.optimizers import minimize
-from planner.optimizers.bso import bso_donors, fitness_groups, step_size
-from planner.problem import PathProblem
-from planner.scenario import load_scenario
+from uavplan.planner.optimizers import minimize
+from uavplan.planner.optimizers.bso import bso_donors, fitness_groups, step_size
+from uavplan.planner.problem import PathProblem
+from uavplan.planner.scenario import load_scenario
 
 
 class Sphere:

@@ -4,10 +4,9 @@ import inspect
 
 import numpy as np
 import pytest
-
-from planner.optimizers import get_optimizer, minimize
-from planner.optimizers.de import binomial_crossover, distinct_others
-from planner.optimizers.shade import improvement, update_memory
+from uavplan.planner.optimizers import get_optimizer, minimize
+from uavplan.planner.optimizers.de import binomial_crossover, distinct_others
+from uavplan.planner.optimizers.shade import improvement, update_memory
 
 RIVALS = ("gbso", "ga", "de", "shade")
 

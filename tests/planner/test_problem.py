@@ -2,10 +2,9 @@ import math
 
 import numpy as np
 import pytest
-
-from planner.errors import UserError
-from planner.problem import TERMS, PathProblem, block_max, inside_length
-from planner.scenario import load_scenario, parse_scenario
+from uavplan.planner.errors import UserError
+from uavplan.planner.problem import TERMS, PathProblem, block_max, inside_length
+from uavplan.planner.scenario import load_scenario, parse_scenario
 
 from .conftest import flat_scenario
 from .reference_terms import leg_terrain_depths
@@ -153,7 +152,7 @@ def test_curvature_of_a_spline_laid_on_a_circle():
     p = PathProblem(parse_scenario(doc))
     # least-squares control points of a half circle, then the kernel's analytic curvature
     u = np.linspace(0, 1, 400)
-    from planner.path import SplineBasis
+    from uavplan.planner.path import SplineBasis
 
     dense = SplineBasis.build(32, 400)
     circle = np.stack([radius * np.cos(np.pi * u), radius * np.sin(np.pi * u), np.ones_like(u)], 1)

@@ -5,11 +5,10 @@ import json
 
 import numpy as np
 import pytest
-
-from planner.optimizers import ALGORITHMS
-from planner.planning import make_plan
-from planner.problem import TERMS, PathProblem
-from planner.scenario import parse_scenario, shipped_scenarios
+from uavplan.planner.optimizers import ALGORITHMS
+from uavplan.planner.planning import make_plan
+from uavplan.planner.problem import TERMS, PathProblem
+from uavplan.planner.scenario import parse_scenario, shipped_scenarios
 
 from .reference_terms import recompute
 

@@ -4,11 +4,10 @@ import math
 
 import numpy as np
 import pytest
-
-from planner.planning import make_plan
-from planner.problem import CONSTRAINT_TERMS, TERMS, PathProblem
-from planner.scenario import load_scenario, parse_scenario
-from planner.violations import find_violations, path_violations, stretches
+from uavplan.planner.planning import make_plan
+from uavplan.planner.problem import CONSTRAINT_TERMS, TERMS, PathProblem
+from uavplan.planner.scenario import load_scenario, parse_scenario
+from uavplan.planner.violations import find_violations, path_violations, stretches
 
 from .conftest import flat_scenario
 

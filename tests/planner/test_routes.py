@@ -6,11 +6,10 @@ import sys
 
 import numpy as np
 import pytest
-
-from planner.planning import make_plan
-from planner.problem import PathProblem
-from planner.routes import find_corridors, route_seeds
-from planner.scenario import Scenario
+from uavplan.planner.planning import make_plan
+from uavplan.planner.problem import PathProblem
+from uavplan.planner.routes import find_corridors, route_seeds
+from uavplan.planner.scenario import Scenario
 
 WALL_X = 50.0
 

@@ -4,9 +4,8 @@ import subprocess
 import sys
 
 import pytest
-
-from planner.errors import UserError
-from planner.scenario import MAX_SAMPLES, load_scenario, parse_scenario
+from uavplan.planner.errors import UserError
+from uavplan.planner.scenario import MAX_SAMPLES, load_scenario, parse_scenario
 
 from .conftest import flat_scenario
 

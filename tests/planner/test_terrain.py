@@ -1,7 +1,6 @@
 import numpy as np
-
-from planner.scenario import load_scenario, parse_scenario
-from planner.terrain import peaks_height
+from uavplan.planner.scenario import load_scenario, parse_scenario
+from uavplan.planner.terrain import peaks_height
 
 from .conftest import flat_scenario
 

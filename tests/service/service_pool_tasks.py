@@ -2,7 +2,7 @@
 
 import time
 
-from planner.errors import UserError
+from uavplan.planner.errors import UserError
 
 
 def count(n: int, delay_s: float, progress=None) -> int:

@@ -14,10 +14,10 @@ import httpx
 import numpy as np
 import pytest
 from pymavlink import mavwp
+from uavplan.mission.geo import GeoFrame, Origin
+from uavplan.planner.plandoc import parse_plan
+from uavplan.planner.scenario import parse_scenario
 
-from planner.geo import GeoFrame, Origin
-from planner.plandoc import parse_plan
-from planner.scenario import parse_scenario
 from tests.service.service_live import API_KEY, running_server
 
 STATIC = Path(__file__).resolve().parents[2] / "service" / "static"
@@ -354,7 +354,7 @@ def test_bad_input_shows_the_service_message_next_to_the_field(page, server, tmp
 
 def climbing_plan() -> dict:
     """A flat 3 km leg with a 300 m climb in its middle: steeper than the Aerosonde climbs."""
-    from validator.synthetic import flat_scenario, hand_plan
+    from uavplan.validator.synthetic import flat_scenario, hand_plan
 
     size, z0, rise = 3000.0, 300.0, 300.0
     free = [[size * (i + 1) / 6, size / 2, z0 + (rise if i >= 2 else 0.0)] for i in range(5)]
@@ -648,7 +648,7 @@ def test_layout_on_narrow_and_medium_screens(page, tmp_path, size):
 @pytest.mark.browser
 @needs_chromium
 def test_waypoint_list_is_the_exported_mission(page, server, tmp_path, downloads):
-    from planner.mavlink import read_mission_file
+    from uavplan.mission.mavlink import read_mission_file
 
     plan = plan_in_page(page, "valley", max_fe=1500, seed=5)
     type_into(page, "origin-alt", "612.5")

@@ -5,10 +5,9 @@ from __future__ import annotations
 import sys
 
 import numpy as np
-
-from planner.scenario import load_scenario
-from service.caches import ByteBudgetCache, deep_sizeof
-from service.parsing import ScenarioCache
+from uavplan.planner.scenario import load_scenario
+from uavplan.service.caches import ByteBudgetCache, deep_sizeof
+from uavplan.service.parsing import ScenarioCache
 
 
 def test_sizes_count_buffers_and_each_object_once():

@@ -6,10 +6,10 @@ import json
 import xml.etree.ElementTree as ET
 
 import pytest
+from uavplan.mission.geo import GeoFrame, Origin
+from uavplan.planner.scenario import parse_scenario
 
-from planner.geo import GeoFrame, Origin
-from planner.scenario import parse_scenario
-from tests.planner.test_mission import infeasible_plan, paper_plan
+from tests.mission.test_waypoints import infeasible_plan, paper_plan
 
 ORIGIN = {"lat": -33.9, "lon": 151.2, "alt": 10.0}
 

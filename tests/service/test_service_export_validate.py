@@ -7,10 +7,9 @@ import time
 
 import pytest
 from pymavlink import mavwp
-
-from planner.geo import GeoFrame, Origin
-from planner.scenario import parse_scenario
-from validator.synthetic import flat_scenario, hand_plan
+from uavplan.mission.geo import GeoFrame, Origin
+from uavplan.planner.scenario import parse_scenario
+from uavplan.validator.synthetic import flat_scenario, hand_plan
 
 ORIGIN = {"lat": 47.1, "lon": 8.2, "alt": 420.0}
 
@@ -33,7 +32,7 @@ def test_export_wpl_is_read_back_by_pymavlink(client, planned, tmp_path):
     assert r.headers["content-disposition"] == (
         "attachment; filename=\"paper-table3.waypoints\"; filename*=UTF-8''paper-table3.waypoints"
     )
-    path = tmp_path / "mission.waypoints"
+    path = tmp_path / "uavplan.mission.waypoints"
     path.write_text(r.text)
     loader = mavwp.MAVWPLoader()
     count = loader.load(str(path))

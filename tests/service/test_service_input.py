@@ -9,8 +9,8 @@ from urllib.parse import unquote
 
 import httpx
 import pytest
+from uavplan.service.routes.export import attachment
 
-from service.routes.export import attachment
 from tests.service.service_live import running_server
 
 ORIGIN = {"lat": 47.1, "lon": 8.2, "alt": 420.0}

@@ -59,7 +59,7 @@ def test_bad_job_body_is_422(client, paper_scenario):
 
 
 def test_experiment_job_gives_results_json(client, paper_scenario):
-    from planner.experiment import run_one
+    from uavplan.planner.experiment import run_one
 
     body = {"scenario": paper_scenario, "algorithms": ["gbso-cr", "de"], "runs": 2, "max_fe": 2000}
     job = client.post("/jobs/experiment", json=body)

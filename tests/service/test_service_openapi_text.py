@@ -4,8 +4,8 @@ file a reader of the API does not have."""
 import json
 import re
 
-from service.app import create_app
-from service.settings import Settings
+from uavplan.service.app import create_app
+from uavplan.service.settings import Settings
 
 
 def descriptions(node):

@@ -7,9 +7,8 @@ import json
 from concurrent.futures import ThreadPoolExecutor
 
 import pytest
-
-from planner.planning import make_plan
-from planner.scenario import load_scenario
+from uavplan.planner.planning import make_plan
+from uavplan.planner.scenario import load_scenario
 
 
 def test_health_and_scenarios(client, paper_scenario):

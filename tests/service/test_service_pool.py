@@ -6,10 +6,10 @@ import asyncio
 import time
 
 import pytest
+from uavplan.planner.errors import UserError
+from uavplan.service.pool import PoolFull, TaskCancelled, TaskPool
+from uavplan.service.settings import Settings
 
-from planner.errors import UserError
-from service.pool import PoolFull, TaskCancelled, TaskPool
-from service.settings import Settings
 from tests.service.service_pool_tasks import count, refuse
 
 

@@ -59,10 +59,15 @@ def test_job_whose_workers_die_twice_fails_and_the_pool_recovers(client, server,
     """The first death is retried (transparently), the second fails the job."""
     wait_idle(client)
     replaced0 = client.get("/health").json()["workers_replaced"]
-    job = submit_job(client, paper_scenario, 100000)
+    slow = _slow_body(paper_scenario)  # long enough to be killed twice, even on a quiet machine
+    job = submit_job(client, slow["scenario"], slow["max_fe"])
     killed: set[int] = set()
     for _ in range(2):
-        _wait_health(client, lambda h: h["running"] == 1)  # the job (or its retry) runs
+        # the job (or its retry) runs; or both deaths came in the first round, when the retry
+        # went to the other worker killed with it
+        health = _wait_health(client, lambda h: h["running"] == 1 or not h["jobs_unfinished"])
+        if not health["jobs_unfinished"]:
+            break
         workers = _worker_processes(server.proc.pid)
         assert not killed & {w.pid for w in workers}  # the replacements, not the dying
         for worker in workers:

@@ -1,8 +1,7 @@
 """Short UAV-scale paths laid by hand: each flight is a few simulated minutes of the Aerosonde."""
 
 import pytest
-
-from validator.synthetic import flat_scenario, hand_plan
+from uavplan.validator.synthetic import flat_scenario, hand_plan
 
 SIZE = 3000.0  # metres
 Z0 = 300.0

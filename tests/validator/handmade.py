@@ -4,8 +4,7 @@ right, and their flyable twins.  Each is a few kilometres: a minute or two of fl
 import math
 
 import numpy as np
-
-from validator.synthetic import flat_scenario, hand_plan
+from uavplan.validator.synthetic import flat_scenario, hand_plan
 
 Z0 = 300.0
 LENGTH = 4000.0
@@ -50,7 +49,7 @@ def crest(clearance: float, min_clearance: float = 10.0):
     """Level at Z0 over a hill whose highest terrain cell lies ``clearance`` below the path."""
     peak = {"x": LENGTH / 2, "y": 0.0, "height": 200.0, "sx": 400.0, "sy": 400.0}
     sc = _scenario([0, 0, Z0], [LENGTH, 0, Z0], N_FREE, peaks=[peak], min_clearance=min_clearance)
-    from planner.scenario import parse_scenario
+    from uavplan.planner.scenario import parse_scenario
 
     top = float(parse_scenario(sc).terrain_map.heights.max())
     sc["terrain"]["peaks"][0]["height"] = 200.0 * (Z0 - clearance) / top

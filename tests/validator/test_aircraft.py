@@ -1,7 +1,6 @@
 import pytest
-
-from aircraft import REQUIRED, load_profile, model_folder, profile_names
-from planner.errors import UserError
+from uavplan.aircraft import REQUIRED, load_profile, model_folder, profile_names
+from uavplan.planner.errors import UserError
 
 
 def test_shipped_profiles():

@@ -3,16 +3,16 @@
 import json
 
 import pytest
+from uavplan.mission.geo import Origin
+from uavplan.mission.mavlink import export_mission
+from uavplan.planner.plandoc import parse_plan
+from uavplan.planner.planning import make_plan
+from uavplan.planner.scenario import load_scenario
+from uavplan.validator import validate_plan
 
-from planner.geo import Origin
-from planner.mavlink import export_mission
-from planner.plandoc import parse_plan
-from planner.planning import make_plan
-from planner.scenario import load_scenario
 from tests.validator import handmade
 from uavplan.cli import main
 from uavplan.commands import with_aircraft_limits
-from validator import validate_plan
 
 ORIGIN = Origin(46.5, 7.9, 600.0)
 ORIGIN_TEXT = "46.5,7.9,600"

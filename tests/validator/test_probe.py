@@ -1,12 +1,11 @@
 """The limits stored in the profiles are what the aircraft still flies, and planning uses them."""
 
 import pytest
-
-from aircraft import load_profile, profile_names
-from planner.errors import UserError
-from validator import CLIMB_MARGIN, TURN_RADIUS_MARGIN, planning_limits
-from validator.envelope import band_limits, limits_at
-from validator.probe import envelope_row, probe_aircraft
+from uavplan.aircraft import load_profile, profile_names
+from uavplan.planner.errors import UserError
+from uavplan.validator import CLIMB_MARGIN, TURN_RADIUS_MARGIN, planning_limits
+from uavplan.validator.envelope import band_limits, limits_at
+from uavplan.validator.probe import envelope_row, probe_aircraft
 
 
 @pytest.mark.parametrize("name", profile_names())

@@ -9,10 +9,9 @@ import json
 from pathlib import Path
 
 import pytest
-
-from planner.geo import Origin
-from planner.plandoc import parse_plan
-from validator import Conditions, validate_plan
+from uavplan.mission.geo import Origin
+from uavplan.planner.plandoc import parse_plan
+from uavplan.validator import Conditions, validate_plan
 
 DATA = Path(__file__).parent / "data"
 ORIGIN = Origin(47.0, 8.0, 400.0)

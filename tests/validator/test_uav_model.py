@@ -3,11 +3,10 @@
 import math
 
 import pytest
-
-from aircraft import load_profile
-from planner.geo import DEFAULT_ORIGIN
-from validator.probe import probe_path_angle, probe_turn
-from validator.start import start_flight
+from uavplan.aircraft import load_profile
+from uavplan.mission.geo import DEFAULT_ORIGIN
+from uavplan.validator.probe import probe_path_angle, probe_turn
+from uavplan.validator.start import start_flight
 
 
 def test_trims_level_at_cruise():

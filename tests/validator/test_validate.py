@@ -4,18 +4,18 @@ import json
 
 import numpy as np
 import pytest
+from uavplan.aircraft import load_profile
+from uavplan.mission.geo import Origin
+from uavplan.planner.errors import UserError
+from uavplan.validator import validate_plan
+from uavplan.validator.conditions import STILL_AIR
+from uavplan.validator.envelope import limits_at
+from uavplan.validator.flight import fly
+from uavplan.validator.reference import ReferencePath
+from uavplan.validator.report import build_report
+from uavplan.validator.synthetic import flat_scenario, hand_plan
 
-from aircraft import load_profile
-from planner.errors import UserError
-from planner.geo import Origin
 from tests.validator.conftest import SIZE, Z0, step_climb_plan, weave_plan
-from validator import validate_plan
-from validator.conditions import STILL_AIR
-from validator.envelope import limits_at
-from validator.flight import fly
-from validator.reference import ReferencePath
-from validator.report import build_report
-from validator.synthetic import flat_scenario, hand_plan
 
 UAV = "aerosonde"
 REPORT_KEYS = {

@@ -1,11 +1,11 @@
 """The shipped UAV-scale scenario, and the loop planner -> aircraft limits -> flight."""
 
 import pytest
+from uavplan.planner.planning import make_plan
+from uavplan.planner.scenario import load_scenario
+from uavplan.validator import planning_limits, validate_plan
 
-from planner.planning import make_plan
-from planner.scenario import load_scenario
 from uavplan.commands import with_aircraft_limits
-from validator import planning_limits, validate_plan
 
 
 def test_valley_is_a_uav_scale_scenario():

@@ -9,14 +9,14 @@ import os
 
 import numpy as np
 import pytest
+from uavplan.aircraft import load_profile
+from uavplan.mission.geo import Origin
+from uavplan.planner.errors import UserError
+from uavplan.validator import Conditions, validate_plan
+from uavplan.validator import report as report_module
+from uavplan.validator.reference import ReferencePath
 
-from aircraft import load_profile
-from planner.errors import UserError
-from planner.geo import Origin
 from tests.validator import handmade
-from validator import Conditions, validate_plan
-from validator import report as report_module
-from validator.reference import ReferencePath
 
 AIRCRAFT = "c172x"
 R_MIN = load_profile(AIRCRAFT)["probed"]["min_turn_radius_m"]
@@ -215,11 +215,11 @@ def test_track_through_a_no_fly_zone_and_a_radar_is_named():
 
 
 def _fly_profile(plan, profile):
-    from planner.geo import DEFAULT_ORIGIN, GeoFrame
-    from validator import _clearance_function
-    from validator.conditions import STILL_AIR
-    from validator.flight import fly
-    from validator.report import build_report
+    from uavplan.mission.geo import DEFAULT_ORIGIN, GeoFrame
+    from uavplan.validator import _clearance_function
+    from uavplan.validator.conditions import STILL_AIR
+    from uavplan.validator.flight import fly
+    from uavplan.validator.report import build_report
 
     sc = plan.scenario
     ref = ReferencePath(np.asarray(plan.control_points))

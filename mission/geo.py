@@ -32,8 +32,7 @@ from functools import lru_cache
 
 import numpy as np
 import pyproj
-
-from planner.errors import UserError
+from uavplan.planner.errors import UserError
 
 WGS84 = pyproj.Geod(ellps="WGS84")
 POLE_MARGIN_M = 100_000.0

@@ -29,11 +29,8 @@ from pathlib import Path
 os.environ["MAVLINK20"] = "1"  # before pymavlink: MISSION_ITEM_INT needs mission_type
 
 from pymavlink import mavutil, mavwp  # noqa: E402
-
-from planner.documents import read_json  # noqa: E402
-from planner.errors import UserError  # noqa: E402
-from planner.geo import Origin  # noqa: E402
-from planner.mission import (  # noqa: E402
+from uavplan.mission.geo import Origin  # noqa: E402
+from uavplan.mission.waypoints import (  # noqa: E402
     DEFAULT_MAX_ITEMS,
     MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION,
     MAV_CMD_NAV_FENCE_CIRCLE_INCLUSION,
@@ -48,7 +45,9 @@ from planner.mission import (  # noqa: E402
     build_mission,
     check_exportable,
 )
-from planner.plandoc import PlanDocument, load_plan  # noqa: E402
+from uavplan.planner.documents import read_json  # noqa: E402
+from uavplan.planner.errors import UserError  # noqa: E402
+from uavplan.planner.plandoc import PlanDocument, load_plan  # noqa: E402
 
 if mavutil.mavlink.WIRE_PROTOCOL_VERSION != "2.0":  # someone imported pymavlink before us
     mavutil.set_dialect("ardupilotmega")
@@ -87,8 +86,8 @@ def export_mission(
     force: bool = False,
 ) -> tuple[str, str, str]:
     """(file content, media type, suggested file name) of ``plan`` as a ``wpl``, ``plan``,
-    ``kml`` or ``geojson`` file; the options are those of :func:`planner.mission.build_mission`,
-    and ``report``/``force`` those of :func:`planner.mission.check_exportable`."""
+    ``kml`` or ``geojson`` file; the options are those of :func:`mission.waypoints.build_mission`,
+    and ``report``/``force`` those of :func:`mission.waypoints.check_exportable`."""
     return export_with_mission(
         plan,
         origin,
@@ -114,8 +113,8 @@ def export_with_mission(
     **mission_options,
 ):
     """As :func:`export_mission`, plus the :class:`Mission` (notes, waypoint count, deviation).
-    Raises :class:`planner.mission.ExportRefused` for a plan not to be flown, unless ``force``."""
-    from planner.geoexport import geojson_text, kml_text
+    Raises :class:`mission.waypoints.ExportRefused` for a plan not to be flown, unless ``force``."""
+    from uavplan.mission.geoexport import geojson_text, kml_text
 
     if fmt not in FORMATS:
         raise UserError(f"format: {fmt!r} is not one of {', '.join(FORMATS)}")
@@ -134,7 +133,7 @@ def export_with_mission(
 
 
 def cruise_speed_mps(aircraft: str | None) -> float:
-    from aircraft import load_profile
+    from uavplan.aircraft import load_profile
 
     return float(load_profile(aircraft or DEFAULT_AIRCRAFT)["cruise_speed_mps"])
 
@@ -167,7 +166,7 @@ def wpl_text(mission: Mission) -> str:
     for seq, item in enumerate(mission.items):
         loader.add(_mission_item_message(item, seq))
     with tempfile.TemporaryDirectory() as folder:
-        path = Path(folder) / "mission.waypoints"
+        path = Path(folder) / "uavplan.mission.waypoints"
         loader.save(str(path))
         return path.read_text()
 

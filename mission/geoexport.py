@@ -1,7 +1,7 @@
 """A plan for Google Earth and QGIS: KML 2.2 and GeoJSON (RFC 7946) of the planned path, the
 mission's waypoints, the threats as circles with their kinds, and the no-fly zones.
 
-Positions come from the shared frame (:class:`planner.geo.GeoFrame`), so they match the mission
+Positions come from the shared frame (:class:`mission.geo.GeoFrame`), so they match the mission
 files.  Heights are metres above mean sea level throughout: KML's ``absolute`` altitude mode
 means exactly that.  GeoJSON's third coordinate is by RFC 7946 a height above the WGS84
 ellipsoid; ours stay above MSL (the geoid's undulation, up to about 100 m, would need a geoid
@@ -24,9 +24,8 @@ import math
 import xml.etree.ElementTree as ET
 
 import numpy as np
-
-from planner.geo import GeoFrame, Origin
-from planner.mission import (
+from uavplan.mission.geo import GeoFrame, Origin
+from uavplan.mission.waypoints import (
     MAV_CMD_NAV_LAND,
     MAV_CMD_NAV_LOITER_UNLIM,
     MAV_CMD_NAV_TAKEOFF,
@@ -36,7 +35,7 @@ from planner.mission import (
     Mission,
     spline_points_m,
 )
-from planner.plandoc import PlanDocument
+from uavplan.planner.plandoc import PlanDocument
 
 PATH_POINTS = 2000
 PATH_SPACING_M = 50.0

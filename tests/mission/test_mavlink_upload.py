@@ -1,4 +1,4 @@
-"""Mission upload over MAVLink 2 to a loopback vehicle (tests/planner/vehicle_emulator.py), read
+"""Mission upload over MAVLink 2 to a loopback vehicle (tests/mission/vehicle_emulator.py), read
 back with MISSION_REQUEST_LIST and compared item by item."""
 
 from __future__ import annotations
@@ -11,9 +11,7 @@ from functools import cache
 from pathlib import Path
 
 import pytest
-
-from planner.errors import UserError
-from planner.mavlink import (
+from uavplan.mission.mavlink import (
     VehicleError,
     connect,
     download_items,
@@ -23,8 +21,10 @@ from planner.mavlink import (
     upload_file,
     upload_items,
 )
-from tests.planner.test_mission import ORIGIN, paper_plan
-from tests.planner.vehicle_emulator import VehicleEmulator
+from uavplan.planner.errors import UserError
+
+from tests.mission.test_waypoints import ORIGIN, paper_plan
+from tests.mission.vehicle_emulator import VehicleEmulator
 
 pytestmark = pytest.mark.timeout(120)
 
@@ -37,7 +37,7 @@ def _exported(fmt: str, tolerance: float | None) -> str:
 
 
 def mission_file(tmp_path, fmt="plan", tolerance=None):
-    path = tmp_path / ("mission.plan" if fmt == "plan" else "mission.waypoints")
+    path = tmp_path / ("uavplan.mission.plan" if fmt == "plan" else "uavplan.mission.waypoints")
     path.write_text(_exported(fmt, tolerance))
     return path
 
@@ -129,7 +129,7 @@ def test_nobody_listening_is_reported():
         connect(url, **FAST)
 
 
-@pytest.mark.parametrize("url", ["mission.plan", "http://127.0.0.1:80", ""])
+@pytest.mark.parametrize("url", ["uavplan.mission.plan", "http://127.0.0.1:80", ""])
 def test_bad_connection_string_is_refused(url):
     with pytest.raises(UserError, match="connect"):
         connect(url)

@@ -10,21 +10,20 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
-
-from planner.errors import UserError
-from planner.geo import GeoFrame, Origin
-from planner.mavlink import export_mission, export_with_mission, mavwp, write_atomically
-from planner.mission import (
+from uavplan.mission.geo import GeoFrame, Origin
+from uavplan.mission.mavlink import export_mission, export_with_mission, mavwp, write_atomically
+from uavplan.mission.waypoints import (
     MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION,
     ExportRefused,
     build_mission,
     segment_distances,
     spline_points_m,
 )
-from planner.plandoc import PlanDocument, parse_plan
-from planner.planning import plan_document
-from planner.problem import PathProblem
-from planner.scenario import load_scenario, parse_scenario
+from uavplan.planner.errors import UserError
+from uavplan.planner.plandoc import PlanDocument, parse_plan
+from uavplan.planner.planning import plan_document
+from uavplan.planner.problem import PathProblem
+from uavplan.planner.scenario import load_scenario, parse_scenario
 
 ORIGIN = Origin(47.0, 8.0, 400.0)
 LATLON_ROUNDING_M = 0.2  # QGC WPL 110 keeps six decimals of a degree
@@ -102,7 +101,7 @@ def local_m(items, scenario):
 
 
 def load_wpl(tmp_path, content):
-    path = tmp_path / "mission.waypoints"
+    path = tmp_path / "uavplan.mission.waypoints"
     path.write_text(content)
     loader = mavwp.MAVWPLoader()
     assert loader.load(str(path)) == content.count("\n") - 1
@@ -283,7 +282,7 @@ def plan_ground_at_goal_m(plan):
 
 @pytest.mark.parametrize("name", ["paper-table3", "valley"])
 def test_a_planned_path_exports_within_tolerance(tmp_path, name):
-    from planner.planning import make_plan
+    from uavplan.planner.planning import make_plan
 
     plan = parse_plan(make_plan(load_scenario(name), seed=3, max_fe=600))
     content, mission = export_with_mission(plan, ORIGIN, "wpl")[0::3]
@@ -308,7 +307,7 @@ def test_a_planned_path_exports_within_tolerance(tmp_path, name):
 
 
 def test_plan_file_follows_the_qgc_structure(tmp_path):
-    from aircraft import load_profile
+    from uavplan.aircraft import load_profile
 
     plan = paper_plan()
     content, media_type, filename = export_mission(plan, ORIGIN, "plan", aircraft="c172x")
@@ -432,7 +431,7 @@ def _cli(*args):
 def test_cli_export_writes_the_file(tmp_path):
     plan_file = tmp_path / "plan.json"
     plan_file.write_text(paper_plan().model_dump_json())
-    out = tmp_path / "mission.plan"
+    out = tmp_path / "uavplan.mission.plan"
     run = _cli(
         "export", str(plan_file), "--origin", "47,8,400", "--format", "plan", "--out", str(out)
     )
@@ -444,7 +443,7 @@ def test_cli_export_writes_the_file(tmp_path):
 def test_cli_export_bad_input_is_one_line_and_writes_nothing(tmp_path):
     doc = paper_plan().model_dump(mode="json")
     plan_file = tmp_path / "plan.json"
-    out = tmp_path / "mission.waypoints"
+    out = tmp_path / "uavplan.mission.waypoints"
     cases = [
         (doc, "91,8,0", "latitude"),
         (doc, "47,200,0", "longitude"),

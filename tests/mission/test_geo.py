@@ -1,4 +1,4 @@
-"""The shared geodetic frame (planner.geo) against pyproj.Geod's geodesics."""
+"""The shared geodetic frame (mission.geo) against pyproj.Geod's geodesics."""
 
 from __future__ import annotations
 
@@ -7,10 +7,9 @@ import math
 import numpy as np
 import pytest
 from pyproj import Geod
-
-from planner.errors import UserError
-from planner.geo import GeoFrame, Origin, as_frame, geodetic_to_local, local_to_geodetic
-from planner.scenario import load_scenario
+from uavplan.mission.geo import GeoFrame, Origin, as_frame, geodetic_to_local, local_to_geodetic
+from uavplan.planner.errors import UserError
+from uavplan.planner.scenario import load_scenario
 
 GEOD = Geod(ellps="WGS84")
 PAPER = load_scenario()

@@ -8,11 +8,11 @@ import xml.etree.ElementTree as ET
 
 import numpy as np
 import pytest
+from uavplan.mission.geo import GeoFrame
+from uavplan.mission.geoexport import CIRCLE_VERTICES
+from uavplan.mission.mavlink import export_with_mission
 
-from planner.geo import GeoFrame
-from planner.geoexport import CIRCLE_VERTICES
-from planner.mavlink import export_with_mission
-from tests.planner.test_mission import ORIGIN, _cli, infeasible_plan, paper_plan
+from tests.mission.test_waypoints import ORIGIN, _cli, infeasible_plan, paper_plan
 
 KML = "{http://www.opengis.net/kml/2.2}"
 
@@ -22,7 +22,7 @@ def files(tmp_path):
     good, bad = tmp_path / "good.json", tmp_path / "bad.json"
     good.write_text(paper_plan().model_dump_json())
     bad.write_text(infeasible_plan().model_dump_json())
-    return good, bad, tmp_path / "mission.waypoints"
+    return good, bad, tmp_path / "uavplan.mission.waypoints"
 
 
 def one_line(run) -> str:
@@ -232,7 +232,7 @@ def test_cli_writes_kml_and_geojson(files):
 
 
 def test_geojson_wraps_longitudes_at_the_date_line():
-    from planner.geo import Origin
+    from uavplan.mission.geo import Origin
 
     doc = json.loads(export_with_mission(paper_plan(), Origin(10.0, 179.0, 0.0), "geojson")[0])
     lons = [

@@ -1,7 +1,7 @@
 """A plan turned into a MAVLink mission: waypoint reduction and mission items (docs/design.md
 section 9).
 
-Pure logic, no pymavlink: :mod:`planner.mavlink` writes the files and talks to vehicles.
+Pure logic, no pymavlink: :mod:`mission.mavlink` writes the files and talks to vehicles.
 
 Waypoints.  The plan's clamped cubic B-spline (its ``control_points``) is resampled densely, in
 metres, and reduced greedily: from each kept point the next one is the farthest dense sample whose
@@ -60,11 +60,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.interpolate import BSpline
-
-from planner.errors import UserError
-from planner.geo import GeoFrame, Origin
-from planner.path import SplineBasis, clamped_knots
-from planner.plandoc import PlanDocument
+from uavplan.mission.geo import GeoFrame, Origin
+from uavplan.planner.errors import UserError
+from uavplan.planner.path import SplineBasis, clamped_knots
+from uavplan.planner.plandoc import PlanDocument
 
 # MAVLink numbers (common.xml); kept here so this module needs no pymavlink
 MAV_FRAME_GLOBAL = 0
@@ -346,7 +345,10 @@ def export_refusal(plan: PlanDocument, report: dict | None = None) -> str | None
 def flown_refusal(plan: PlanDocument) -> str | None:
     """The flown spline's breaches of no-fly or terrain (the plan's ``flown_check``, or a fresh
     dense check for a document written without one), in one line; None when it keeps clear."""
-    from planner.flown import breaches, check_plan  # the cost kernel: only where it is needed
+    from uavplan.planner.flown import (  # the cost kernel: only where it is needed
+        breaches,
+        check_plan,
+    )
 
     check = plan.flown_check.model_dump() if plan.flown_check else check_plan(plan)
     broken = breaches(check, plan.scenario.metres_per_unit, plan.scenario.unit)
