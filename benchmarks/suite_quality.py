@@ -58,7 +58,10 @@ def run(name, algorithm, init, seed, max_fe, copies, cells) -> dict:
     problem.evaluate(problem.sample(1, np.random.default_rng(0)))  # JIT warm-up
     planning.SEED_COPIES = copies
     reach = float(os.environ.get("LEG_REACH", planning.ROUTE_OPTIONS.leg_reach))
-    planning.ROUTE_OPTIONS = replace(planning.ROUTE_OPTIONS, cells=cells, leg_reach=reach)
+    grow = float(os.environ.get("GROW", planning.ROUTE_OPTIONS.grow))
+    planning.ROUTE_OPTIONS = replace(
+        planning.ROUTE_OPTIONS, cells=cells, leg_reach=reach, grow=grow
+    )
     t0 = time.perf_counter()
     r, _ = planning.seeded_minimize(problem, algorithm, seed, max_fe, init=init)
     return {

@@ -9,7 +9,10 @@ sees every way around the obstacles at once.
   (the 8 neighbours and the 8 knight moves).  Edges never go backwards along the start-goal
   axis: the genotype decodes its waypoints in order along that axis (:mod:`planner.problem`),
   so a route that doubles back cannot be represented.  Walls: cells within a no-fly zone grown
-  by ``grow`` of the longer side, and cells whose highest terrain plus the clearance is above
+  by ``grow`` of the longer side (0.005: one cell of the 200-cell grid; at 0.01 the grid closed
+  gaps that the best paths of two suite scenarios fly through, 32 % and 13 % cheaper than any
+  way round; at 0.002 and 0 it opened gaps too narrow for the spline, whose seeds won on cost
+  and then refined badly), and cells whose highest terrain plus the clearance is above
   the ceiling; an edge is open when its end cells and the cells at 1/4, 1/2 and 3/4 of it are.
 - **Edge cost.**  ``length * (1 + threat density)``: the density is the paper's per-leg threat
   cost ``w sqrt(R^2 - d^2)`` divided by the nominal leg length ``L / (samples - 1)`` (``L`` the
@@ -20,7 +23,10 @@ sees every way around the obstacles at once.
   longer side around it is doubled and the search runs again; a corridor whose mean distance
   to an earlier one is below ``duplicate`` of the longer side is dropped.
 - **Control points.**  Each corridor is fitted by least squares with the planner's own clamped
-  B-spline (start and goal fixed), at the corridor's chord-length parameters.  The altitude of
+  B-spline (start and goal fixed), at the corridor's chord-length parameters.  Where the
+  fitted curve comes within ``clear`` of the longer side of a no-fly zone's edge, its target
+  points there are moved out by the shortfall and the fit is made again (up to ``repairs``
+  times), so that rounding a corner of the corridor does not cut into the zone.  The altitude of
   each free control point is the highest terrain under the fitted curve over the span of that
   control point's basis function (so the curve, a convex combination, clears it) plus the
   clearance plus ``margin`` of the z range, then raised where needed so that no leg of the
@@ -53,12 +59,14 @@ PROBES = (0.25, 0.5, 0.75)  # where an edge's inner cells are checked
 class RouteOptions:
     cells: int = 200
     corridors: int = 4
-    grow: float = 0.01
+    grow: float = 0.005
     band: float = 0.03
     duplicate: float = 0.02
     margin: float = 0.05
     slope: float = 0.8
     leg_reach: float = 0.5
+    clear: float = 0.0025
+    repairs: int = 8
 
 
 @dataclass
@@ -306,11 +314,31 @@ def fit_control_points(problem, line: np.ndarray, options: RouteOptions = RouteO
     pts = np.stack([np.interp(uu, u, line[:, 0]), np.interp(uu, u, line[:, 1])], -1)
     B = BSpline.design_matrix(uu, clamped_knots(n_ctrl, degree), degree).toarray()
     ends = B[:, [0]] * problem.start[:2] + B[:, [-1]] * problem.goal[:2]
-    free_xy = np.linalg.lstsq(B[:, 1:-1], pts - ends, rcond=None)[0]
     lo, hi = problem.lower.reshape(-1, 3)[0], problem.upper.reshape(-1, 3)[0]
-    free_xy = np.clip(free_xy, lo[:2], hi[:2])
+    zones = np.array([[z.x, z.y, z.radius] for z in problem.scenario.no_fly_zones]).reshape(-1, 3)
+    b = problem.scenario.bounds
+    clear = options.clear * max(b.x[1] - b.x[0], b.y[1] - b.y[0])
+    for _ in range(options.repairs + 1):
+        free_xy = np.clip(np.linalg.lstsq(B[:, 1:-1], pts - ends, rcond=None)[0], lo[:2], hi[:2])
+        push = _zone_push(B[:, 1:-1] @ free_xy + ends, zones, clear)
+        if not push.any():
+            break
+        pts = pts + push
     z = _altitudes(problem, free_xy, options)
     return np.column_stack([free_xy, z]).ravel()
+
+
+def _zone_push(curve: np.ndarray, zones: np.ndarray, clear: float) -> np.ndarray:
+    """(n, 2) moves that take each point of ``curve`` within ``clear`` of a zone's edge
+    radially out to that distance (the deepest zone's move where zones overlap)."""
+    if not len(zones):
+        return np.zeros_like(curve)
+    rel = curve[:, None] - zones[:, :2]  # (n, zones, 2)
+    d = np.maximum(np.hypot(rel[..., 0], rel[..., 1]), 1e-12)
+    depth = zones[:, 2] + clear - d
+    rows, k = np.arange(len(curve)), np.argmax(depth, axis=1)
+    out = np.maximum(depth[rows, k], 0.0)
+    return rel[rows, k] / d[rows, k, None] * out[:, None]
 
 
 def _altitudes(problem, free_xy: np.ndarray, options: RouteOptions) -> np.ndarray:
