@@ -10,9 +10,39 @@ the reach and then bisecting.  Because the distance to a segment is convex, the 
 two dense samples exceeds the largest deviation at the samples by at most the spline's sagitta
 over one sample spacing s, s^2 / (8 R) at turn radius R (s <= tolerance / 2, and at most
 100 000 samples: 1.5 cm at R = 1 km over the 1100 km of the paper scenario).  A leg is also
-refused when it enters a no-fly zone deeper than the spline does anywhere, or passes lower above
-the terrain than both ``uav.min_clearance`` and the spline over that stretch: reduction never makes
-the mission less safe than the plan.
+refused when it comes nearer a no-fly zone than half the spline's own margin from it (half of
+``min(margin, tolerance)``; where the spline enters the zone, deeper than the spline does), or
+passes lower above the terrain than both ``uav.min_clearance`` and the spline over that stretch.
+A leg used to be allowed to touch a zone the spline skirts: on the valley plan (seed 1, Aerosonde
+limits) legs ran 1 mm to 9 cm outside a zone the spline cleared by 1.44 m, and the JSBSim flight
+of the mission, off its legs by centimetres, entered it; keeping half the margin cost that plan
+one waypoint (18 became 19).
+
+Acceptance radii (param2 of each ``MAV_CMD_NAV_WAYPOINT``).  A fixed-wing autopilot takes the
+next leg as soon as it is within the waypoint's acceptance radius (ArduPlane: param2, or its
+``WP_RADIUS`` for 0, scaled by EAS2TAS^2 with height, then capped by L1 and scaled down for turns
+under 90 degrees: ``AP_L1_Control::turn_distance``), then turns under L1 guidance onto the next
+leg: it cuts the corner, inside the angle of the two legs, by more the earlier it switches.  So
+each waypoint gets its own radius (:func:`acceptance_radii`): the default, unless
+
+- a vehicle switching on its incoming leg at the radius (grown by ArduPlane's EAS2TAS^2 at the
+  waypoint's height above MSL: the earliest ArduPlane or the validator switches), then flying
+  the validator's L1 law within the bank limit at cruise speed (:func:`turn_tracks`, a kinematic
+  model, bank taken at once, which turns sooner and so cuts deeper than a rolling aircraft), would
+  come nearer a no-fly zone or the terrain than a leg may; or
+- the radius exceeds half of either adjacent leg: then a vehicle taking one waypoint would already
+  be inside the next one's circle and skip it (both autopilots take the next leg at once).
+
+Such a waypoint gets the largest whole metre (ArduPlane stores param2 as whole metres, up to 255)
+down to 1 m that satisfies both; the exporter's notes list every radius below the default, item
+by item.  The turn is modelled for the aircraft given (``aircraft``, ``--aircraft``), or for every
+shipped profile, the smallest radius winning, when none is given.  Not modelled: the vehicle off
+its leg when it switches, wind, and a turn still under way when the next waypoint's circle is
+reached (the half-leg cap keeps that rare).  Shrinking the radius was preferred to adding
+waypoints: it keeps the legs (and the tolerance's proof above) as they are, and costs nothing
+where no zone or hill is near.  Measured on the valley plan above (Aerosonde, origin 46.5, 7.9,
+600): its 19 waypoints keep 50 m except one at 42 m; flown in JSBSim the mission is flyable and
+passes 0.65 m outside the zone (the old 18-waypoint export with 50 m everywhere: 0.08 m inside).
 
 Defaults.  The acceptance radius is 50 m (``DEFAULT_ACCEPTANCE_RADIUS_M``); the tolerance is half
 of it, because a fixed-wing vehicle that may pass a waypoint anywhere within the acceptance radius
@@ -25,7 +55,7 @@ Items (seq 0 first):
 1. ``MAV_CMD_NAV_TAKEOFF`` at the start, to the start's height above that ground
    (``start z - terrain(start)``, relative to home), param1 the minimum climb pitch of 15 degrees;
 2. ``MAV_CMD_NAV_WAYPOINT`` for every kept point after the start, altitude
-   ``z - terrain(start)`` relative to home, the acceptance radius in param2; the last one is the
+   ``z - terrain(start)`` relative to home, its acceptance radius in param2; the last one is the
    goal;
 3. the end action: ``loiter`` (``NAV_LOITER_UNLIM`` at the goal, radius 0 = the vehicle's default),
    ``rtl`` (``NAV_RETURN_TO_LAUNCH``), ``land`` (``NAV_LAND`` at the goal, at ground level) or
@@ -87,6 +117,12 @@ TAKEOFF_MIN_PITCH_DEG = 15.0
 MAX_DENSE_SAMPLES = 100_000
 PATH_MISMATCH_LIMIT_M = 1.0
 MIN_TOLERANCE_M = 0.5
+MIN_ACCEPTANCE_RADIUS_M = 1.0
+ZONE_MARGIN_KEPT = 0.5  # of the spline's margin from a no-fly zone, by every leg and turn
+TURN_STEP_M = 2.0
+TURN_HORIZON_L1 = 5.0
+TURN_SLACK_M = 1e-3  # the turn model's integration noise
+G = 9.80665
 
 
 class ExportRefused(UserError):
@@ -135,6 +171,7 @@ class Mission:
     acceptance_radius_m: float
     max_deviation_m: float
     notes: list[str] = field(default_factory=list)
+    acceptance_radii_m: list[float] = field(default_factory=list)  # per waypoint after the start
 
     @property
     def home(self) -> MissionItem:
@@ -196,10 +233,15 @@ class _LegChecker:
         self.clearance = pts[:, 2] - self._ground(pts)
         zones = np.array([(z.x, z.y, z.radius) for z in sc.no_fly_zones]).reshape(-1, 3) * self.mpu
         self.zone_centres = zones[:, :2]
-        # the closest a leg may come to a zone's centre: the radius, or less where the spline
-        # itself already goes deeper
-        closest = [np.hypot(*(pts[:, :2] - c).T).min() for c in self.zone_centres]
-        self.zone_floor = np.minimum(zones[:, 2], closest) if len(zones) else np.zeros(0)
+        # the closest a leg (or a turn cut short, :func:`acceptance_radii`) may come to a zone's
+        # centre: outside the zone by half the spline's own margin (half the tolerance where the
+        # spline keeps farther off than the tolerance); where the spline itself enters the zone,
+        # no deeper than it does
+        closest = np.array([np.hypot(*(pts[:, :2] - c).T).min() for c in self.zone_centres])
+        self.zone_radius = zones[:, 2]
+        margin = closest - self.zone_radius
+        keep = np.minimum(margin, tolerance_m) * ZONE_MARGIN_KEPT
+        self.zone_floor = np.where(margin >= 0, self.zone_radius + keep, closest)
 
     def _ground(self, pts: np.ndarray) -> np.ndarray:
         return self.terrain.height(pts[:, 0] / self.mpu, pts[:, 1] / self.mpu) * self.mpu
@@ -252,6 +294,208 @@ def max_deviation_m(checker: _LegChecker, kept: list[int]) -> float:
     return max((checker.deviation(i, j) for i, j in zip(kept, kept[1:], strict=False)), default=0.0)
 
 
+# -- acceptance radii: the turn cut short ---------------------------------------------------
+
+
+@dataclass(frozen=True)
+class TurnModel:
+    """How an aircraft turns onto the next leg: its cruise speed, its L1 distance (ArduPlane's
+    and the validator's ``damping * period * V / pi``) and its bank limit."""
+
+    aircraft: str
+    speed_mps: float
+    l1_m: float
+    bank_limit_rad: float
+
+    @classmethod
+    def of(cls, name: str) -> TurnModel:
+        from uavplan.aircraft import load_profile
+
+        profile = load_profile(name)
+        v = float(profile["cruise_speed_mps"])
+        gains = profile["gains"]
+        l1 = gains["l1_damping"] * gains["l1_period_s"] * v / math.pi
+        return cls(name, v, float(l1), math.radians(profile["bank_limit_deg"]))
+
+
+def turn_models(aircraft: str | None) -> list[TurnModel]:
+    """The named aircraft's turn, or, when none is named, every shipped profile's."""
+    from uavplan.aircraft import profile_names
+
+    return [TurnModel.of(name) for name in ([aircraft] if aircraft else profile_names())]
+
+
+def eas2tas_squared(alt_msl_m: np.ndarray) -> np.ndarray:
+    """rho0 / rho in the ISA troposphere: ArduPlane scales WP_RADIUS (and param2) by this."""
+    h = np.clip(np.asarray(alt_msl_m, dtype=float), -500.0, 11_000.0)
+    return (1.0 - 2.25577e-5 * h) ** -4.2559
+
+
+def turn_tracks(
+    a: np.ndarray, b: np.ndarray, c: np.ndarray, switch_m: np.ndarray, model: TurnModel
+) -> tuple[np.ndarray, np.ndarray]:
+    """The horizontal track (M, S, 2) of a vehicle that flies leg a-b (M corners, (M, 2) each),
+    turns onto leg b-c ``switch_m`` (M,) before b, on the line, and then follows b-c under L1
+    guidance (the validator's law: the target ``L1`` ahead of the nearest point of the line,
+    lateral acceleration ``2 V^2 sin(eta) / L1`` within the bank limit, the bank taken at once),
+    every ``TURN_STEP_M`` for ``TURN_HORIZON_L1`` L1 distances past the switch; and the along-leg
+    position (M, S) on b-c of each point."""
+    u_in = _unit(b - a)
+    u_out = _unit(c - b)
+    s = np.minimum(switch_m, np.hypot(*(b - a).T))
+    p = b - s[:, None] * u_in
+    h = u_in.copy()
+    v, l1 = model.speed_mps, model.l1_m
+    dt = TURN_STEP_M / v
+    a_max = G * math.tan(model.bank_limit_rad)
+    steps = int(math.ceil((float(s.max(initial=0.0)) + TURN_HORIZON_L1 * l1) / TURN_STEP_M))
+    track = np.empty((len(a), steps + 1, 2))
+    along = np.empty((len(a), steps + 1))
+    for k in range(steps + 1):
+        rel = p - b
+        track[:, k], along[:, k] = p, np.einsum("ij,ij->i", rel, u_out)
+        cross = u_out[:, 0] * rel[:, 1] - u_out[:, 1] * rel[:, 0]
+        reach = along[:, k] + np.sqrt(np.maximum(l1 * l1 - cross * cross, 0.0))
+        los = b + reach[:, None] * u_out - p
+        eta = -np.arctan2(h[:, 0] * los[:, 1] - h[:, 1] * los[:, 0], np.einsum("ij,ij->i", h, los))
+        eta = np.clip(eta, -math.pi / 2, math.pi / 2)
+        lateral = np.clip(2 * v * v * np.sin(eta) / l1, -a_max, a_max)  # + right
+        turn = -lateral / v * dt  # a right turn is clockwise
+        cos, sin = np.cos(turn), np.sin(turn)
+        h = np.column_stack([cos * h[:, 0] - sin * h[:, 1], sin * h[:, 0] + cos * h[:, 1]])
+        p = p + h * (v * dt)
+    return track, along
+
+
+def _unit(d: np.ndarray) -> np.ndarray:
+    return d / np.maximum(np.hypot(d[:, 0], d[:, 1]), 1e-9)[:, None]
+
+
+def turn_margins(
+    checker: _LegChecker,
+    kept: list[int],
+    corners: np.ndarray,
+    radii: np.ndarray,
+    model: TurnModel,
+    alt_msl_m: float,
+) -> np.ndarray:
+    """For each corner (indices into ``kept[1:-1]``'s waypoints, 1-based into ``kept``) flown with
+    its acceptance radius ``radii``: the least margin (m) the cut turn keeps over what a leg must
+    keep: the zone floor of each no-fly zone, and the terrain clearance of the stretch (the
+    lesser of ``uav.min_clearance`` and the spline's own between the neighbouring waypoints).
+    Returned as (M, 2): the no-fly margin, the terrain margin.  Negative: the turn comes closer
+    than a leg may."""
+    pts, idx = checker.pts, np.asarray(kept)
+    ia, ib, ic = idx[corners - 1], idx[corners], idx[corners + 1]
+    a, b, c = pts[ia], pts[ib], pts[ic]
+    switch = radii * eas2tas_squared(alt_msl_m + b[:, 2])  # ArduPlane's worst case
+    track, along = turn_tracks(a[:, :2], b[:, :2], c[:, :2], switch, model)
+    len_out = np.hypot(*(c - b)[:, :2].T)
+    past = along > len_out[:, None]  # beyond c the next turn's model takes over
+    margin = np.full(len(corners), np.inf)
+    for centre, floor in zip(checker.zone_centres, checker.zone_floor, strict=True):
+        gap = np.hypot(track[..., 0] - centre[0], track[..., 1] - centre[1]) - floor
+        margin = np.minimum(margin, np.where(past, np.inf, gap).min(axis=1))
+    f = np.clip(along / np.maximum(len_out, 1e-9)[:, None], 0.0, 1.0)
+    z = b[:, 2, None] + f * (c[:, 2] - b[:, 2])[:, None]  # the altitude the autopilot wants
+    ground = checker._ground(np.column_stack([track.reshape(-1, 2), np.zeros(track[..., 0].size)]))
+    clearance = z - ground.reshape(z.shape)
+    low = np.array([checker.clearance[i : j + 1].min() for i, j in zip(ia, ic, strict=True)])
+    need = np.minimum(checker.h_min, low)
+    return np.stack([margin, np.where(past, np.inf, clearance - need[:, None]).min(axis=1)], 1)
+
+
+def acceptance_radii(
+    checker: _LegChecker,
+    kept: list[int],
+    default: float,
+    models: list[TurnModel],
+    alt_msl_m: float,
+) -> tuple[np.ndarray, list[str]]:
+    """The acceptance radius of each waypoint after the start (``kept[1:]``) and what to note.
+
+    A waypoint keeps ``default`` unless
+
+    - its circle would overlap a neighbour's: no radius exceeds half of either adjacent leg
+      (horizontal), so a vehicle that takes one waypoint is never already inside the next one's
+      circle and skips it (ArduPlane and the validator would both take the next leg at once);
+    - a vehicle that turns for the next leg anywhere within it (ArduPlane's radius grows by
+      EAS2TAS^2 with height, and this takes the grown one) would, on its L1 turn
+      (:func:`turn_tracks`, for each of ``models``), come closer to a no-fly zone or the terrain
+      than a leg may (:func:`turn_margins`).
+
+    Then it gets the largest whole metre, on a ladder down to 1 m, that satisfies both (ArduPlane
+    keeps param2 as whole metres; 0 would mean its WP_RADIUS).  The goal's radius is only capped
+    by its leg: no turn follows it."""
+    n = len(kept) - 1
+    radii = np.full(n, float(default))
+    if n == 0 or default <= MIN_ACCEPTANCE_RADIUS_M:
+        return radii, []
+    xy = checker.pts[np.asarray(kept), :2]
+    legs = np.hypot(*np.diff(xy, axis=0).T)  # legs[j - 1] ends at waypoint j
+    half = np.minimum(legs, np.r_[legs[1:], np.inf]) / 2
+    cap = np.maximum(np.floor(half), MIN_ACCEPTANCE_RADIUS_M)
+    capped = cap < default
+    radii[capped] = cap[capped]
+    corners = np.arange(1, n)
+
+    def margins(which, r):  # (M, 2): no-fly, terrain; the worst of the models
+        return np.min([turn_margins(checker, kept, which, r, m, alt_msl_m) for m in models], 0)
+
+    first = margins(corners, radii[corners - 1]) if len(corners) else np.zeros((0, 2))
+    bad = corners[first.min(axis=1) < -TURN_SLACK_M]
+    cause = np.where(first[bad - 1, 0] <= first[bad - 1, 1], "no-fly zone", "terrain")
+    ladder = np.unique(np.floor(np.geomspace(MIN_ACCEPTANCE_RADIUS_M, default, 16)))[::-1]
+    best = np.full(len(bad), -np.inf)
+    chosen = np.full(len(bad), MIN_ACCEPTANCE_RADIUS_M)
+    undecided = np.ones(len(bad), bool)
+    failed = radii[bad - 1].copy()  # the least radius known to cut too close
+    for r in ladder:
+        rows = np.flatnonzero(undecided & (r < radii[bad - 1]))
+        if not len(rows):
+            continue
+        m = margins(bad[rows], np.full(len(rows), r)).min(axis=1)
+        better = m > best[rows]
+        chosen[rows[better]], best[rows[better]] = r, m[better]
+        ok = m >= -TURN_SLACK_M
+        undecided[rows[ok]] = False
+        failed[rows[~ok]] = r
+    # between the rung that keeps clear and the one above it that did not: whole metres, bisected
+    lo, hi = chosen.copy(), failed
+    while True:
+        rows = np.flatnonzero(~undecided & (hi - lo > 1))
+        if not len(rows):
+            break
+        mid = np.floor((lo[rows] + hi[rows]) / 2)
+        ok = margins(bad[rows], mid).min(axis=1) >= -TURN_SLACK_M
+        lo[rows[ok]], hi[rows[~ok]] = mid[ok], mid[~ok]
+    chosen[~undecided] = lo[~undecided]
+    radii[bad - 1] = chosen
+    notes = []
+    short = np.flatnonzero(capped & ~np.isin(np.arange(1, n + 1), bad))
+    if len(short):
+        listed = ", ".join(f"item {j + 2}: {radii[j]:g} m" for j in short)
+        notes.append(
+            f"acceptance radius below {default:g} m at {len(short)} of {n} waypoints, half the "
+            f"shorter adjacent leg, so that no waypoint is skipped: {listed}"
+        )
+    if len(bad):
+        who = ", ".join(m.aircraft for m in models)
+        listed = ", ".join(
+            f"item {k + 1}: {radii[k - 1]:g} m ({why})" for k, why in zip(bad, cause, strict=True)
+        )
+        notes.append(
+            f"acceptance radius below {default:g} m at {len(bad)} of {n} waypoints, where "
+            f"turning early ({who}'s L1 turn) would cut towards a no-fly zone or the terrain: "
+            f"{listed}"
+        )
+    if undecided.any():
+        left = zip(bad[undecided], best[undecided], strict=True)
+        worst = ", ".join(f"item {k + 1} ({-m:.2f} m)" for k, m in left)
+        notes.append(f"even the smallest acceptance radius turns closer than a leg may at {worst}")
+    return radii, notes
+
+
 # -- the mission ----------------------------------------------------------------------------
 
 
@@ -263,8 +507,10 @@ def build_mission(
     acceptance_radius_m: float | None = None,
     max_items: int = DEFAULT_MAX_ITEMS,
     end: str = "loiter",
+    aircraft: str | None = None,
 ) -> Mission:
-    """The mission of ``plan`` about ``origin``; raises UserError for bad options."""
+    """The mission of ``plan`` about ``origin``; ``aircraft`` is whose turn the acceptance radii
+    are fitted to (every shipped profile's when None); raises UserError for bad options."""
     acceptance = _positive("acceptance_radius", acceptance_radius_m, DEFAULT_ACCEPTANCE_RADIUS_M)
     tolerance = _positive("tolerance", tolerance_m, acceptance / 2)
     if tolerance < MIN_TOLERANCE_M:
@@ -281,6 +527,10 @@ def build_mission(
     pts = spline_points_m(plan, tolerance / 2)
     checker = _LegChecker(pts, plan, tolerance)
     kept, notes = _fit_items(checker, max_items - fixed)
+    radii, radius_notes = acceptance_radii(
+        checker, kept, acceptance, turn_models(aircraft), origin.alt
+    )
+    notes += radius_notes
     lat, lon = GeoFrame.for_scenario(origin, plan.scenario).to_geodetic(pts[:, 0], pts[:, 1])
     ground = float(checker._ground(pts[:1])[0])  # home: the ground under the start
     items = [
@@ -301,9 +551,9 @@ def build_mission(
             lat[k],
             lon[k],
             pts[k, 2] - ground,
-            (0.0, acceptance, 0.0, 0.0),
+            (0.0, float(r), 0.0, 0.0),
         )
-        for k in kept[1:]
+        for k, r in zip(kept[1:], radii, strict=True)
     ]
     items += _end_items(end, lat[-1], lon[-1], pts[-1], ground, checker)
     return Mission(
@@ -312,6 +562,7 @@ def build_mission(
         waypoints=len(kept) - 1,
         tolerance_m=checker.tolerance,
         acceptance_radius_m=acceptance,
+        acceptance_radii_m=[float(r) for r in radii],
         max_deviation_m=max_deviation_m(checker, kept),
         notes=notes,
     )

@@ -12,17 +12,22 @@ above home (item 0).  Then, as ArduPlane does:
 - **Legs**: straight from one waypoint to the next, L1 guidance on the leg's line (the target
   ``L1`` ahead of the nearest point of the line, which runs on past the waypoint), the altitude
   wanted sloping along the leg from one waypoint's altitude to the next.
-- **Acceptance**: the next leg begins when the aircraft comes within the waypoint's acceptance
-  radius (param2; 0 means the autopilot's default, taken as the exporter's 50 m), or passes the
-  line through the waypoint square to the leg, whichever comes first.
+- **Acceptance**: the next leg begins when the aircraft comes within the waypoint's own
+  acceptance radius (its param2, waypoint by waypoint; 0 means the autopilot's default, taken as
+  the exporter's 50 m), or passes the line through the waypoint square to the leg, whichever
+  comes first; already within the next waypoint's radius, it takes the leg after that at once
+  (ArduPlane: at its next navigation update).  ArduPlane switches at ``min(r EAS2TAS^2, L1)``,
+  scaled down for turns under 90 degrees: never earlier than here except by the EAS2TAS^2
+  factor, which the exporter's radii allow for (:mod:`mission.waypoints`).
 - **End**: the mission is done at its last position item (the goal; a loiter or land item sits
   there too).  The end action itself (loitering, returning, landing) is named in the report but
   not flown: the plan ends at the goal, and so does its judgement.
 
 The report is the spline's (:func:`validator.report.build_report`): the path's demands are read
 from the plan's spline, which the legs follow within the exporter's tolerance; the tracking
-errors are against the legs, with the acceptance radius added to the cross-track tolerance; and
-the report's ``mission`` says what was flown.
+errors are against the legs, with the largest acceptance radius added to the cross-track
+tolerance; and the report's ``mission`` says what was flown (``acceptance_radius_m`` the largest
+radius, ``acceptance_radius_min_m`` the smallest).
 """
 
 from __future__ import annotations
@@ -122,6 +127,7 @@ def mission_route(items, plan, origin) -> tuple[np.ndarray, np.ndarray, dict]:
         "flown": "the mission file's items, leg by leg",
         "waypoints": int(keep.sum()) - 1,
         "acceptance_radius_m": float(max(radii[1:])),
+        "acceptance_radius_min_m": float(min(radii[1:])),
         "end_action": end,
         "end_action_flown": False,
     }
