@@ -9,14 +9,17 @@ straight leg stays within ``tolerance_m`` (3D) of every dense sample in between,
 the reach and then bisecting.  Because the distance to a segment is convex, the deviation between
 two dense samples exceeds the largest deviation at the samples by at most the spline's sagitta
 over one sample spacing s, s^2 / (8 R) at turn radius R (s <= tolerance / 2, and at most
-100 000 samples: 1.5 cm at R = 1 km over the 1100 km of the paper scenario).  A leg is also
-refused when it comes nearer a no-fly zone than half the spline's own margin from it (half of
-``min(margin, tolerance)``; where the spline enters the zone, deeper than the spline does), or
-passes lower above the terrain than both ``uav.min_clearance`` and the spline over that stretch.
-A leg used to be allowed to touch a zone the spline skirts: on the valley plan (seed 1, Aerosonde
-limits) legs ran 1 mm to 9 cm outside a zone the spline cleared by 1.44 m, and the JSBSim flight
-of the mission, off its legs by centimetres, entered it; keeping half the margin cost that plan
-one waypoint (18 became 19).
+100 000 samples: 1.5 cm at R = 1 km over the 1100 km of the paper scenario).  A leg is also refused
+when it comes nearer a no-fly zone than half the spline's own margin from it (half of ``min(margin,
+tolerance)``; where the spline enters the zone, deeper than the spline does), or passes lower above
+the terrain than both ``uav.min_clearance`` and the spline over that stretch, or goes deeper into a
+radar or artillery circle than the spline does (0 where the spline keeps out) by more than
+``THREAT_DEPTH_SLACK`` of the tolerance (0.25 m at the default).  A leg used to be allowed to touch
+a zone the spline skirts, and to cut into threat circles: on the valley plan (seed 1, seeded
+routes, Aerosonde limits) legs ran 1 mm to 9 cm outside a zone the spline cleared by 1.44 m, and
+the JSBSim flight of the mission, off its legs by centimetres, entered it; its mission also flew
+626.5 m inside a radar circle the spline avoided.  The two rules cost that plan two waypoints (18
+became 20).
 
 Acceptance radii (param2 of each ``MAV_CMD_NAV_WAYPOINT``).  A fixed-wing autopilot takes the
 next leg as soon as it is within the waypoint's acceptance radius (ArduPlane: param2, or its
@@ -41,8 +44,12 @@ its leg when it switches, wind, and a turn still under way when the next waypoin
 reached (the half-leg cap keeps that rare).  Shrinking the radius was preferred to adding
 waypoints: it keeps the legs (and the tolerance's proof above) as they are, and costs nothing
 where no zone or hill is near.  Measured on the valley plan above (Aerosonde, origin 46.5, 7.9,
-600): its 19 waypoints keep 50 m except one at 42 m; flown in JSBSim the mission is flyable and
-passes 0.65 m outside the zone (the old 18-waypoint export with 50 m everywhere: 0.08 m inside).
+600): its 20 waypoints keep 50 m except one at 41 m; flown in JSBSim the mission is flyable,
+passes 0.71 m outside the zone and flies 57.7 m inside the radar (the old 18-waypoint export with
+50 m everywhere: 0.08 m inside the zone, not flyable).  There the legs' margin is what keeps the
+flight out; the radii matter where a turn is sharp beside a zone:
+on a hand-made path 1.5 m round a zone (``tests/mission/corner.py``) the same waypoints with 50 m
+everywhere fly 0.24 m into it, with the fitted radii (16-22 m near it) 0.69 m outside.
 
 Defaults.  The acceptance radius is 50 m (``DEFAULT_ACCEPTANCE_RADIUS_M``); the tolerance is half
 of it, because a fixed-wing vehicle that may pass a waypoint anywhere within the acceptance radius
@@ -119,6 +126,7 @@ PATH_MISMATCH_LIMIT_M = 1.0
 MIN_TOLERANCE_M = 0.5
 MIN_ACCEPTANCE_RADIUS_M = 1.0
 ZONE_MARGIN_KEPT = 0.5  # of the spline's margin from a no-fly zone, by every leg and turn
+THREAT_DEPTH_SLACK = 0.01  # of the tolerance: how much deeper than the spline a leg may go
 TURN_STEP_M = 2.0
 TURN_HORIZON_L1 = 5.0
 TURN_SLACK_M = 1e-3  # the turn model's integration noise
@@ -242,6 +250,15 @@ class _LegChecker:
         margin = closest - self.zone_radius
         keep = np.minimum(margin, tolerance_m) * ZONE_MARGIN_KEPT
         self.zone_floor = np.where(margin >= 0, self.zone_radius + keep, closest)
+        # radar and artillery circles: a leg goes no deeper into one than the spline does (0 where
+        # the spline keeps out) plus THREAT_DEPTH_SLACK of the tolerance: exposure is a cost, and
+        # without slack the legs where the spline grazes a circle would have to be metres long
+        threats = [(t.x, t.y, t.radius) for t in (*sc.radars, *sc.artillery)]
+        threats = np.array(threats, dtype=float).reshape(-1, 3) * self.mpu
+        self.threat_centres = threats[:, :2]
+        near = np.array([np.hypot(*(pts[:, :2] - c).T).min() for c in self.threat_centres])
+        slack = THREAT_DEPTH_SLACK * tolerance_m
+        self.threat_floor = np.minimum(threats[:, 2], near) - slack if len(threats) else near
 
     def _ground(self, pts: np.ndarray) -> np.ndarray:
         return self.terrain.height(pts[:, 0] / self.mpu, pts[:, 1] / self.mpu) * self.mpu
@@ -256,9 +273,11 @@ class _LegChecker:
         if self.deviation(i, j) > self.tolerance:
             return False
         a, b = self.pts[i], self.pts[j]
-        if len(self.zone_floor):
-            near = segment_distances(self.zone_centres, a[:2], b[:2])
-            if (near < self.zone_floor - 1e-6).any():
+        for centres, floor in (
+            (self.zone_centres, self.zone_floor),
+            (self.threat_centres, self.threat_floor),
+        ):
+            if len(floor) and (segment_distances(centres, a[:2], b[:2]) < floor - 1e-6).any():
                 return False
         leg = a + np.linspace(0.0, 1.0, j - i + 1)[:, None] * (b - a)
         need = min(self.h_min, float(self.clearance[i : j + 1].min()))
@@ -338,7 +357,8 @@ def turn_tracks(
     turns onto leg b-c ``switch_m`` (M,) before b, on the line, and then follows b-c under L1
     guidance (the validator's law: the target ``L1`` ahead of the nearest point of the line,
     lateral acceleration ``2 V^2 sin(eta) / L1`` within the bank limit, the bank taken at once),
-    every ``TURN_STEP_M`` for ``TURN_HORIZON_L1`` L1 distances past the switch; and the along-leg
+    every ``TURN_STEP_M`` for ``TURN_HORIZON_L1`` L1 distances and half a circle at the bank limit
+    past the switch (a sharp corner overshoots by up to the turn radius); and the along-leg
     position (M, S) on b-c of each point."""
     u_in = _unit(b - a)
     u_out = _unit(c - b)
@@ -348,7 +368,9 @@ def turn_tracks(
     v, l1 = model.speed_mps, model.l1_m
     dt = TURN_STEP_M / v
     a_max = G * math.tan(model.bank_limit_rad)
-    steps = int(math.ceil((float(s.max(initial=0.0)) + TURN_HORIZON_L1 * l1) / TURN_STEP_M))
+    turn_radius = v * v / a_max
+    horizon = float(s.max(initial=0.0)) + TURN_HORIZON_L1 * l1 + math.pi * turn_radius
+    steps = int(math.ceil(horizon / TURN_STEP_M))
     track = np.empty((len(a), steps + 1, 2))
     along = np.empty((len(a), steps + 1))
     for k in range(steps + 1):

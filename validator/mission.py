@@ -123,15 +123,16 @@ def mission_route(items, plan, origin) -> tuple[np.ndarray, np.ndarray, dict]:
     x, y = frame.to_local(lat, lon)
     points = np.column_stack([x, y, alt - origin.alt])
     keep = np.r_[True, np.hypot(*np.diff(points[:, :2], axis=0).T) > 0.5]  # a loiter at the goal
+    radii = np.asarray(radii)[keep]
     about = {
         "flown": "the mission file's items, leg by leg",
         "waypoints": int(keep.sum()) - 1,
-        "acceptance_radius_m": float(max(radii[1:])),
-        "acceptance_radius_min_m": float(min(radii[1:])),
+        "acceptance_radius_m": float(radii[1:].max()),  # of the points flown to
+        "acceptance_radius_min_m": float(radii[1:].min()),
         "end_action": end,
         "end_action_flown": False,
     }
-    return points[keep], np.asarray(radii)[keep], about
+    return points[keep], radii, about
 
 
 def _altitude_msl(item, home, k: int) -> float:
