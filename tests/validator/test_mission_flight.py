@@ -5,11 +5,14 @@ import json
 import pytest
 from uavplan.mission.geo import Origin
 from uavplan.mission.mavlink import export_mission
+from uavplan.mission.waypoints import MAV_CMD_NAV_WAYPOINT, build_mission
 from uavplan.planner.plandoc import parse_plan
 from uavplan.planner.planning import make_plan
 from uavplan.planner.scenario import load_scenario
 from uavplan.validator import validate_plan
+from uavplan.validator.mission import load_mission, mission_route
 
+from tests.mission.corner import corner_plan, with_fixed_radius
 from tests.validator import handmade
 from uavplan.cli import main
 from uavplan.commands import with_aircraft_limits
@@ -20,12 +23,11 @@ ORIGIN_TEXT = "46.5,7.9,600"
 
 @pytest.fixture(scope="module")
 def valley_plan():
+    # the default plan (seeded routes): it skirts the no-fly zone 1.44 m off, the mission's legs
+    # keep half of that and its radii are fitted so that no early turn cuts into the zone
     scenario = with_aircraft_limits(load_scenario("valley"), "aerosonde")
-    # the paper's random start: the seeded seed-1 plan hugs the no-fly zone at 1.5 m, and its
-    # mission, flown with the 50 m acceptance radius, cuts that corner 8 cm into the zone (the
-    # validator says so: not flyable); this test is of the mission flight, not of that margin
-    plan = make_plan(scenario, seed=1, max_fe=6000, init="random")
-    assert plan["feasible"]
+    plan = make_plan(scenario, seed=1, max_fe=6000)
+    assert plan["feasible"] and plan["init"] == "routes"
     return parse_plan(plan)
 
 
@@ -41,9 +43,11 @@ def test_exported_valley_mission_is_flyable_for_the_aerosonde(valley_plan, tmp_p
     path = export(valley_plan, tmp_path, fmt, aircraft="aerosonde")
     report = validate_plan(valley_plan, "aerosonde", origin=ORIGIN, mission=str(path))
     assert report["flyable"], report["violations"]
+    assert not [v for v in report["violations"] if v["limit"] == "no_fly"]
     mission = report["mission"]
     assert mission["waypoints"] > 3 and mission["end_action"] == "loiter"
     assert mission["acceptance_radius_m"] == 50.0
+    assert 1.0 <= mission["acceptance_radius_min_m"] <= 50.0
     # the tolerance grows by the acceptance radius: the autopilot turns that far before a waypoint
     spline = validate_plan(valley_plan, "aerosonde", origin=ORIGIN)
     tol, spline_tol = report["tolerance"], spline["tolerance"]
@@ -51,6 +55,51 @@ def test_exported_valley_mission_is_flyable_for_the_aerosonde(valley_plan, tmp_p
     # the legs are the spline within the exporter's tolerance: the same flight, give or take
     assert report["duration_s"] == pytest.approx(spline["duration_s"], rel=0.05)
     assert report["exposure"]["radar"] == pytest.approx(spline["exposure"]["radar"], abs=300)
+
+
+def no_fly(report):
+    return [v for v in report["violations"] if v["limit"] == "no_fly"]
+
+
+def test_fitted_radii_keep_the_turns_out_of_a_no_fly_corner(tmp_path):
+    """The hand-made path round a zone 1.5 m off: the same waypoints with the old fixed 50 m
+    cut into it; with the radii the exporter fits, the Aerosonde stays out."""
+    plan = corner_plan()
+    path = export(plan, tmp_path, aircraft="aerosonde")
+    items = load_mission(path)
+    radii = [it.params[1] for it in items[2:] if it.command == MAV_CMD_NAV_WAYPOINT]
+    assert min(radii) < 50.0
+    # the validator flies each waypoint with its own radius (the takeoff point's is never used)
+    assert list(mission_route(items, plan, ORIGIN)[1][1:]) == radii
+    fitted = validate_plan(plan, "aerosonde", origin=ORIGIN, mission=str(path))
+    assert not no_fly(fitted) and fitted["flyable"], fitted["violations"]
+    assert fitted["mission"]["acceptance_radius_min_m"] == min(radii)
+    fixed = validate_plan(plan, "aerosonde", origin=ORIGIN, mission=with_fixed_radius(items, 50.0))
+    assert no_fly(fixed)
+
+
+def test_the_spline_of_the_corner_plan_is_flyable():
+    """The corner case is the mission's: the plan's own spline, flown directly, keeps out."""
+    report = validate_plan(corner_plan(), "aerosonde", origin=ORIGIN)
+    assert report["flyable"], report["violations"]
+
+
+def test_validator_takes_param2_waypoint_by_waypoint():
+    plan = corner_plan()
+    items = build_mission(plan, ORIGIN, aircraft="aerosonde").items
+    radii = [7.0 + k for k in range(len(items))]
+    items = [
+        it.__class__(it.command, it.frame, it.lat, it.lon, it.alt, (0.0, r, 0.0, 0.0))
+        if it.command == MAV_CMD_NAV_WAYPOINT and k > 0
+        else it
+        for k, (it, r) in enumerate(zip(items, radii, strict=True))
+    ]
+    points, got, about = mission_route(items, plan, ORIGIN)
+    pairs = enumerate(zip(items, radii, strict=True))
+    waypoint = [r for k, (it, r) in pairs if k > 1 and it.command == MAV_CMD_NAV_WAYPOINT]
+    assert list(got[1:]) == waypoint
+    assert about["acceptance_radius_m"] == max(waypoint)
+    assert about["acceptance_radius_min_m"] == min(waypoint)
 
 
 def test_mission_with_a_kink_is_judged_on_the_plan(tmp_path):
