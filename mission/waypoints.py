@@ -502,13 +502,13 @@ def acceptance_radii(
             f"shorter adjacent leg, so that no waypoint is skipped: {listed}"
         )
     if len(bad):
-        who = ", ".join(m.aircraft for m in models)
+        who = " and ".join(f"{m.aircraft}'s" for m in models) + " L1 turn" + "s" * (len(models) > 1)
         listed = ", ".join(
             f"item {k + 1}: {radii[k - 1]:g} m ({why})" for k, why in zip(bad, cause, strict=True)
         )
         notes.append(
             f"acceptance radius below {default:g} m at {len(bad)} of {n} waypoints, where "
-            f"turning early ({who}'s L1 turn) would cut towards a no-fly zone or the terrain: "
+            f"turning early ({who}) would cut towards a no-fly zone or the terrain: "
             f"{listed}"
         )
     if undecided.any():

@@ -202,10 +202,19 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--tolerance", type=float, help="max deviation from the spline, m (default: radius / 2)"
     )
-    p.add_argument("--acceptance-radius", type=float, help="waypoint acceptance radius, m")
+    p.add_argument(
+        "--acceptance-radius",
+        type=float,
+        help="waypoint acceptance radius, m (default 50; smaller at waypoints where turning "
+        "early would cut towards a no-fly zone or terrain, as the notes say)",
+    )
     p.add_argument("--max-items", type=_positive_int, default=700, help="mission size limit")
     p.add_argument("--end", default="loiter", choices=("loiter", "rtl", "land", "none"))
-    p.add_argument("--aircraft", help="profile giving the cruise speed")
+    p.add_argument(
+        "--aircraft",
+        help="profile whose cruise speed and turn the mission is fitted to (default: the "
+        "acceptance radii allow for every profile; the .plan's cruise speed is the c172x's)",
+    )
 
     p = _parser(sub, "upload", "send a mission (and its fence) to a vehicle over MAVLink")
     p.add_argument("file", metavar="FILE", help=".waypoints or .plan file")

@@ -163,7 +163,7 @@ def test_without_an_aircraft_every_profiles_turn_is_allowed_for():
     each = [build_mission(plan, ORIGIN, aircraft=a).acceptance_radii_m for a in AIRCRAFT]
     both = build_mission(plan, ORIGIN).acceptance_radii_m
     assert both == list(np.minimum(*each))
-    assert "aerosonde, c172x" in " ".join(build_mission(plan, ORIGIN).notes)
+    assert "aerosonde's and c172x's L1 turns" in " ".join(build_mission(plan, ORIGIN).notes)
 
 
 def test_the_paper_plan_keeps_the_default_everywhere():
