@@ -16,10 +16,11 @@ the terrain than both ``uav.min_clearance`` and the spline over that stretch, or
 radar or artillery circle than the spline does (0 where the spline keeps out) by more than
 ``THREAT_DEPTH_SLACK`` of the tolerance (0.25 m at the default).  A leg used to be allowed to touch
 a zone the spline skirts, and to cut into threat circles: on the valley plan (seed 1, seeded
-routes, Aerosonde limits) legs ran 1 mm to 9 cm outside a zone the spline cleared by 1.44 m, and
-the JSBSim flight of the mission, off its legs by centimetres, entered it; its mission also flew
-626.5 m inside a radar circle the spline avoided.  The two rules cost that plan two waypoints (18
-became 20).
+routes, Aerosonde limits, as planned before the route stage's 5b7cf4f; kept as
+``tests/validator/data/valley_seed1_hugging.json``) legs ran 1 mm to 9 cm outside a zone the spline
+cleared by 1.44 m, and the JSBSim flight of the mission, off its legs by centimetres, entered it;
+its mission also flew 626.5 m inside a radar circle the spline avoided.  The two rules cost that
+plan two waypoints (18 became 20).
 
 Acceptance radii (param2 of each ``MAV_CMD_NAV_WAYPOINT``).  A fixed-wing autopilot takes the
 next leg as soon as it is within the waypoint's acceptance radius (ArduPlane: param2, or its

@@ -1,11 +1,13 @@
 """Flying the exported mission file itself, leg by leg (``uavplan validate --mission``)."""
 
 import json
+from pathlib import Path
 
+import numpy as np
 import pytest
 from uavplan.mission.geo import Origin
 from uavplan.mission.mavlink import export_mission
-from uavplan.mission.waypoints import MAV_CMD_NAV_WAYPOINT, build_mission
+from uavplan.mission.waypoints import MAV_CMD_NAV_WAYPOINT, build_mission, spline_points_m
 from uavplan.planner.plandoc import parse_plan
 from uavplan.planner.planning import make_plan
 from uavplan.planner.scenario import load_scenario
@@ -23,8 +25,8 @@ ORIGIN_TEXT = "46.5,7.9,600"
 
 @pytest.fixture(scope="module")
 def valley_plan():
-    # the default plan (seeded routes): it skirts the no-fly zone 1.44 m off, the mission's legs
-    # keep half of that and its radii are fitted so that no early turn cuts into the zone
+    # the default plan (seeded routes; since 5b7cf4f it keeps about 64 m off the no-fly zone:
+    # the earlier one, 1.44 m off, is flown from data/ below)
     scenario = with_aircraft_limits(load_scenario("valley"), "aerosonde")
     plan = make_plan(scenario, seed=1, max_fe=6000)
     assert plan["feasible"] and plan["init"] == "routes"
@@ -55,6 +57,23 @@ def test_exported_valley_mission_is_flyable_for_the_aerosonde(valley_plan, tmp_p
     # the legs are the spline within the exporter's tolerance: the same flight, give or take
     assert report["duration_s"] == pytest.approx(spline["duration_s"], rel=0.05)
     assert report["exposure"]["radar"] == pytest.approx(spline["exposure"]["radar"], abs=300)
+
+
+def test_the_valley_plan_that_hugged_the_zone_now_flies_clear(tmp_path):
+    """The default seed-1 valley plan as planned before the route stage kept off zones
+    (5b7cf4f): its spline passes 1.44 m outside the no-fly zone.  Exported with 50 m at every
+    waypoint and legs allowed to touch the zone, its mission flew 0.08 m into it; now flyable."""
+    plan = parse_plan(
+        json.loads((Path(__file__).parent / "data/valley_seed1_hugging.json").read_text())
+    )
+    zone = plan.scenario.no_fly_zones[0]
+    spline = spline_points_m(plan, 1.0)
+    assert np.hypot(spline[:, 0] - zone.x, spline[:, 1] - zone.y).min() - zone.radius < 2.0
+    path = export(plan, tmp_path, aircraft="aerosonde")
+    report = validate_plan(plan, "aerosonde", origin=ORIGIN, mission=str(path))
+    assert report["flyable"], report["violations"]
+    track = np.array(report["track"], dtype=float)
+    assert (np.hypot(track[:, 1] - zone.x, track[:, 2] - zone.y) > zone.radius).all()
 
 
 def no_fly(report):
