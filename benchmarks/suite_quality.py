@@ -37,31 +37,31 @@ import numpy as np
 HERE = Path(__file__).parent
 SUITE = HERE / "suite"
 BEST = SUITE / "best_known.json"
+HOLDOUT_BEST = SUITE / "holdout_best_known.json"
 ALGORITHMS = ("gbso-cr", "gbso", "ga", "de", "shade")
 
 
-def scenario_names() -> list[str]:
+def scenario_names(holdout: bool = False) -> list[str]:
     sys.path.insert(0, str(SUITE))
-    from generate import suite
+    from generate import HOLDOUT_OFFSET, suite
 
-    return [f"{k}-{s}" for k, s in suite()]
+    return [f"{k}-{s}" for k, s in suite(HOLDOUT_OFFSET if holdout else 0)]
 
 
-def run(name, algorithm, init, seed, max_fe, copies, cells) -> dict:
+def run(name, algorithm, init, seed, max_fe, copies, cells, folder, route, seeded, race) -> dict:
     """One run in a worker: the best cost, violation, FEs and time (route stage included)."""
     from uavplan.planner import planning
     from uavplan.planner.problem import PathProblem
     from uavplan.planner.scenario import Scenario
 
-    scenario = Scenario.model_validate_json((SUITE / "scenarios" / f"{name}.json").read_text())
+    scenario = Scenario.model_validate_json((SUITE / folder / f"{name}.json").read_text())
     problem = PathProblem(scenario)
     problem.evaluate(problem.sample(1, np.random.default_rng(0)))  # JIT warm-up
     planning.SEED_COPIES = copies
-    reach = float(os.environ.get("LEG_REACH", planning.ROUTE_OPTIONS.leg_reach))
-    grow = float(os.environ.get("GROW", planning.ROUTE_OPTIONS.grow))
-    planning.ROUTE_OPTIONS = replace(
-        planning.ROUTE_OPTIONS, cells=cells, leg_reach=reach, grow=grow
-    )
+    planning.ROUTE_OPTIONS = replace(planning.ROUTE_OPTIONS, cells=cells, **route)
+    if seeded:
+        planning.SEEDED_OPTIONS = seeded
+    planning.RACE_TIE, planning.RACE_FE = race
     t0 = time.perf_counter()
     r, _ = planning.seeded_minimize(problem, algorithm, seed, max_fe, init=init)
     return {
@@ -84,10 +84,11 @@ def load_best(names: list[str]) -> dict:
     from uavplan.planner.scenario import Scenario
 
     table = json.loads(BEST.read_text()) if BEST.exists() else {}
+    folder = "holdout" if BEST == HOLDOUT_BEST else "scenarios"
     for name in list(table):
         if name not in names:
             continue
-        scenario = Scenario.model_validate_json((SUITE / "scenarios" / f"{name}.json").read_text())
+        scenario = Scenario.model_validate_json((SUITE / folder / f"{name}.json").read_text())
         f, v = PathProblem(scenario).evaluate(np.array(table[name]["x"])[None])
         if v[0] != 0 or abs(f[0] - table[name]["cost"]) > 1e-6 * abs(table[name]["cost"]):
             print(f"stale best-known entry dropped: {name} ({table[name]['cost']} -> {f[0]})")
@@ -142,6 +143,12 @@ def report(records: list[dict], table: dict, names: list[str]) -> None:
     )
 
 
+def _options(text: str) -> dict:
+    """``a=1,b=0.5`` -> {"a": 1, "b": 0.5} (numbers; 0/1 also serve as booleans)."""
+    pairs = [kv.split("=") for kv in text.split(",") if kv]
+    return {k: float(v) if "." in v or "e" in v else int(v) for k, v in pairs}
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--algorithm", default="gbso-cr", choices=ALGORITHMS)
@@ -150,13 +157,31 @@ def main(argv=None) -> int:
     ap.add_argument("--seeds", type=int, default=5)
     ap.add_argument("--copies", type=int, default=None, help="default: planning.SEED_COPIES")
     ap.add_argument("--cells", type=int, default=None, help="default: planning.ROUTE_OPTIONS")
+    ap.add_argument("--race-tie", type=float, default=None, help="default: planning.RACE_TIE")
+    ap.add_argument("--race-fe", type=int, default=None, help="default: planning.RACE_FE")
     ap.add_argument("--only", help="comma-separated scenario names")
+    ap.add_argument(
+        "--route",
+        default="",
+        help="route-stage options to try, e.g. grow=0.005,taut=0 (planner.routes.RouteOptions)",
+    )
+    ap.add_argument(
+        "--seeded",
+        default="",
+        help="optimizer options for seeded runs to try, e.g. step_fraction=0.05",
+    )
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--best-known", action="store_true", help="run --specs at 10x the budget")
     ap.add_argument(
         "--specs",
         default="gbso-cr:routes," + ",".join(f"{a}:random" for a in ALGORITHMS),
         help="ALGORITHM:INIT pairs that --best-known runs",
+    )
+    ap.add_argument(
+        "--holdout",
+        action="store_true",
+        help="the holdout set (suite/holdout, its own holdout_best_known.json): for checking "
+        "that a choice made on the suite carries over, never for making one",
     )
     ap.add_argument("--json", help="also write every run's record here")
     ap.add_argument("--no-record", action="store_true", help="leave the best-known table alone")
@@ -167,7 +192,17 @@ def main(argv=None) -> int:
 
     copies = planning.SEED_COPIES if args.copies is None else args.copies
     cells = planning.ROUTE_OPTIONS.cells if args.cells is None else args.cells
-    names = scenario_names()
+    global BEST
+    if args.holdout:
+        BEST = HOLDOUT_BEST
+    names = scenario_names(args.holdout)
+    route, seeded = _options(args.route), _options(args.seeded)
+    race = (
+        planning.RACE_TIE if args.race_tie is None else args.race_tie,
+        planning.RACE_FE if args.race_fe is None else args.race_fe,
+    )
+    if seeded:
+        seeded = {args.algorithm: seeded}
     if args.only:
         names = [n for n in names if n in args.only.split(",")]
     if args.best_known:
@@ -178,7 +213,13 @@ def main(argv=None) -> int:
         specs = [(args.algorithm, args.init)]
     seeds = range(1, args.seeds + 1)
     # seed-major: an interrupted refresh has covered every scenario and spec alike
-    jobs = [(n, a, i, s, fe, copies, cells) for s in seeds for a, i in specs for n in names]
+    folder = "holdout" if args.holdout else "scenarios"
+    jobs = [
+        (n, a, i, s, fe, copies, cells, folder, route, seeded, race)
+        for s in seeds
+        for a, i in specs
+        for n in names
+    ]
     table = load_best(names)
     if args.report:
         records = json.loads(Path(args.report).read_text())

@@ -44,12 +44,23 @@ class Blocked(BaseModel):
     message: str
 
 
+class Race(BaseModel):
+    """One corridor's short run when the cheapest seeds were within ``RACE_TIE`` of each other
+    (:func:`planner.planning._race`): its best cost and violation."""
+
+    corridor: int = Field(ge=0)
+    cost: Finite
+    violation: Finite
+
+
 class RouteStage(BaseModel):
     """What the route stage found (:mod:`planner.routes`): its corridors (x, y polylines), the
-    one chosen to seed the run, its FEs (within the plan's ``evaluations``) and time."""
+    one chosen to seed the run, the race that chose it if there was one, its FEs (within the
+    plan's ``evaluations``, races included) and time."""
 
     corridors: list[list[tuple[Finite, Finite]]]
     chosen: int
+    raced: list[Race] | None = None
     evaluations: int
     runtime_s: float
     blocked: Blocked | None = None

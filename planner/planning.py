@@ -2,18 +2,29 @@
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 from uavplan.planner.errors import UserError
 from uavplan.planner.flown import flown_check
 from uavplan.planner.optimizers import minimize
 from uavplan.planner.problem import CONSTRAINT_TERMS, COST_TERMS, TERMS, PathProblem
-from uavplan.planner.routes import RouteOptions, seed_run
+from uavplan.planner.routes import RouteOptions, seed_copies, seed_run
 from uavplan.planner.scenario import Scenario
 from uavplan.planner.violations import find_violations
 
 HISTORY_POINTS = 200
+RACE_TIE = 0.01  # seeds within 1 % of the cheapest race (chosen on the suite)
+RACE_FE = 1500  # FEs of each corridor's race
 SEED_COPIES = 5  # initial individuals seeded from the chosen corridor, chosen on the suite
 ROUTE_OPTIONS = RouteOptions()
+# Seeded runs of the two BSO variants start with a step of 5 % of each range instead of 12 %:
+# the route stage has chosen the corridor, and at 12 % GBSO-CR spent the first half of the
+# budget without improving the seed (chosen on the suite: 0.04-0.06 alike, see the README).
+SEEDED_OPTIONS: dict[str, dict] = {
+    "gbso-cr": {"step_fraction": 0.05},
+    "gbso": {"step_fraction": 0.05},
+}
 
 
 INITS = ("routes", "random")
@@ -48,6 +59,9 @@ def seeded_minimize(problem, algorithm, seed, max_fe, progress=None, init="route
     if init == "random":
         return minimize(problem, algorithm, seed=seed, max_fe=max_fe, progress=progress), None
     seeding = seed_run(problem, seed, max_fe, copies=SEED_COPIES, options=ROUTE_OPTIONS)
+    # a run with no corridor to start from is the paper's random start, with its own step
+    options = SEEDED_OPTIONS.get(algorithm, {}) if seeding.x0 is not None else {}
+    _race(problem, algorithm, seed, max_fe, seeding, options)
     used = seeding.evaluations
 
     def shifted(done, total):
@@ -60,12 +74,53 @@ def seeded_minimize(problem, algorithm, seed, max_fe, progress=None, init="route
         max_fe=max_fe - used,
         progress=shifted if progress else None,
         x0=seeding.x0,
+        **options,
     )
     result.evaluations += used
     result.runtime_s += seeding.runtime_s
     if len(result.history):
         result.history = result.history + np.array([used, 0.0, 0.0])
     return result, seeding
+
+
+def _race(problem, algorithm, seed, max_fe, seeding, options) -> None:
+    """Settle a near tie between corridors with short runs: every corridor whose seed costs
+    within ``RACE_TIE`` of the cheapest gets a run of ``RACE_FE`` FEs from its seed, and the
+    best of those runs (feasible first, then cost) seeds the main run.  Updates ``seeding``
+    in place: its ``x0``, ``chosen``, ``evaluations``, ``runtime_s`` and ``raced``.
+
+    Seeds a few per cent apart are no guide to where their corridors lead: on the shipped
+    scenario the two cheapest seeds cost 1128.0 and 1131.6, and refine to 1116 and 1025."""
+    costs = seeding.seed_costs
+    if costs is None:
+        return
+    contenders = np.flatnonzero(costs <= costs.min() * (1 + RACE_TIE))
+    contenders = contenders[np.argsort(costs[contenders], kind="stable")]
+    if len(contenders) < 2 or len(contenders) * RACE_FE > (max_fe - seeding.evaluations) // 2:
+        return
+    t0 = time.perf_counter()
+    runs = [
+        minimize(
+            problem,
+            algorithm,
+            seed=seed,
+            max_fe=RACE_FE,
+            x0=seed_copies(problem, seeding.stage.seeds[k], seed, SEED_COPIES),
+            **options,
+        )
+        for k in contenders
+    ]
+    win = min(
+        range(len(runs)), key=lambda i: (runs[i].violation > 0, runs[i].violation, runs[i].cost)
+    )
+    seeding.x0 = seed_copies(problem, runs[win].x, seed, SEED_COPIES)
+    seeding.chosen = int(contenders[win])
+    seeding.evaluations += sum(r.evaluations for r in runs)
+    seeding.runtime_s += time.perf_counter() - t0
+    seeding.raced = [
+        {"corridor": int(k), "cost": r.cost, "violation": r.violation}
+        for k, r in zip(contenders, runs, strict=True)
+    ]
 
 
 def plan_document(problem: PathProblem, result, seeding=None) -> dict:

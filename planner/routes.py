@@ -67,6 +67,7 @@ class RouteOptions:
     leg_reach: float = 0.5
     clear: float = 0.0025
     repairs: int = 8
+    taut: bool = True
 
 
 @dataclass
@@ -241,6 +242,8 @@ def find_corridors(scenario, options: RouteOptions = RouteOptions()) -> RouteSta
             break
         j, i = np.unravel_index(np.array(nodes), grid.shape)
         line = _with_ends(grid.centres(j, i), start, goal, axis)
+        if options.taut:
+            line = pull_taut(line, grid)
         if not any(_mean_distance(line, c) < options.duplicate * side for c in stage.corridors):
             stage.corridors.append(line)
             stage.graph_costs.append(float(graph.weight[graph.edges(np.array(nodes))].sum()))
@@ -283,6 +286,43 @@ def blocked_report(scenario, grid: Grid, graph: Graph, s: int, axis: np.ndarray)
     return {"constraint": constraint, "x": x, "y": y, "message": message}
 
 
+def pull_taut(line: np.ndarray, grid: Grid) -> np.ndarray:
+    """``line`` with runs of its vertices replaced by straight shortcuts: from each kept
+    vertex, the furthest later vertex whose straight segment crosses no wall cell and costs
+    (length times one plus the threat density, read every half cell) no more than the stretch
+    of ``line`` it replaces.  The grid's 16 directions make a corridor zigzag where the best
+    path runs straight at another angle, and a zigzag next to a threat dips into it."""
+    ny, nx = grid.shape
+    step = grid.cell / 2
+
+    def cost(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Model cost of the straight segments a[k] -> b[k], and whether each is clear."""
+        length = np.hypot(*(b - a).T)
+        # every half cell along each segment (at least its midpoint); masked past its end
+        s = (np.arange(max(1, int(np.ceil(length.max() / step)))) + 0.5) * step
+        frac = s[None] / np.maximum(length[:, None], 1e-300)
+        frac[:, 0] = np.minimum(frac[:, 0], 0.5)
+        inside = frac <= 1.0
+        pts = a[:, None] + np.minimum(frac, 1.0)[..., None] * (b - a)[:, None]
+        i = np.clip(((pts[..., 0] - grid.x0) // grid.cell).astype(int), 0, nx - 1)
+        j = np.clip(((pts[..., 1] - grid.y0) // grid.cell).astype(int), 0, ny - 1)
+        walls = (grid.wall[j, i] & inside).any(1)
+        dens = np.where(inside, grid.density[j, i], 0.0).sum(1) / inside.sum(1)
+        return length * (1 + dens), ~walls
+
+    own, _ = cost(line[:-1], line[1:])
+    along = np.concatenate([[0.0], np.cumsum(own)])
+    keep, k = [0], 0
+    while k < len(line) - 1:
+        later = np.arange(k + 1, len(line))
+        c, clear = cost(np.broadcast_to(line[k], (len(later), 2)), line[later])
+        ok = clear & (c <= along[later] - along[k] + 1e-9 * along[-1])
+        ok[0] = True
+        k = int(later[np.flatnonzero(ok)[-1]])
+        keep.append(k)
+    return line[keep]
+
+
 def _with_ends(cells: np.ndarray, start, goal, axis) -> np.ndarray:
     """The cell centres of a path with its ends at the exact start and goal, without the inner
     vertices that the cells' rounding puts behind the start or beyond the goal."""
@@ -315,12 +355,23 @@ def fit_control_points(problem, line: np.ndarray, options: RouteOptions = RouteO
     B = BSpline.design_matrix(uu, clamped_knots(n_ctrl, degree), degree).toarray()
     ends = B[:, [0]] * problem.start[:2] + B[:, [-1]] * problem.goal[:2]
     lo, hi = problem.lower.reshape(-1, 3)[0], problem.upper.reshape(-1, 3)[0]
-    zones = np.array([[z.x, z.y, z.radius] for z in problem.scenario.no_fly_zones]).reshape(-1, 3)
-    b = problem.scenario.bounds
+    sc = problem.scenario
+    zones = np.array([[z.x, z.y, z.radius] for z in sc.no_fly_zones]).reshape(-1, 3)
+    threats = np.array([[t.x, t.y, t.radius] for t in (*sc.radars, *sc.artillery)])
+    circles = np.vstack([zones, threats.reshape(-1, 3)])
+    b = sc.bounds
     clear = options.clear * max(b.x[1] - b.x[0], b.y[1] - b.y[0])
+    # how near each target point may come to each centre: a zone's radius plus ``clear``; a
+    # threat's radius, or as near as the corridor itself comes where it enters the circle
+    near = np.hypot(*(pts[:, None] - circles[:, :2]).transpose(2, 0, 1))
+    floor = np.where(
+        np.arange(len(circles)) < len(zones),
+        circles[:, 2] + clear,
+        np.minimum(circles[:, 2], near),
+    )
     for _ in range(options.repairs + 1):
         free_xy = np.clip(np.linalg.lstsq(B[:, 1:-1], pts - ends, rcond=None)[0], lo[:2], hi[:2])
-        push = _zone_push(B[:, 1:-1] @ free_xy + ends, zones, clear)
+        push = _push_out(B[:, 1:-1] @ free_xy + ends, circles, floor)
         if not push.any():
             break
         pts = pts + push
@@ -328,14 +379,14 @@ def fit_control_points(problem, line: np.ndarray, options: RouteOptions = RouteO
     return np.column_stack([free_xy, z]).ravel()
 
 
-def _zone_push(curve: np.ndarray, zones: np.ndarray, clear: float) -> np.ndarray:
-    """(n, 2) moves that take each point of ``curve`` within ``clear`` of a zone's edge
-    radially out to that distance (the deepest zone's move where zones overlap)."""
-    if not len(zones):
+def _push_out(curve: np.ndarray, circles: np.ndarray, floor: np.ndarray) -> np.ndarray:
+    """(n, 2) moves that take each point of ``curve`` radially out of the circle it is
+    deepest in, to ``floor`` (n, circles), the least distance from each centre allowed there."""
+    if not len(circles):
         return np.zeros_like(curve)
-    rel = curve[:, None] - zones[:, :2]  # (n, zones, 2)
+    rel = curve[:, None] - circles[:, :2]  # (n, circles, 2)
     d = np.maximum(np.hypot(rel[..., 0], rel[..., 1]), 1e-12)
-    depth = zones[:, 2] + clear - d
+    depth = floor - d
     rows, k = np.arange(len(curve)), np.argmax(depth, axis=1)
     out = np.maximum(depth[rows, k], 0.0)
     return rel[rows, k] / d[rows, k, None] * out[:, None]
@@ -393,12 +444,15 @@ class Seeding:
     chosen: int
     evaluations: int
     runtime_s: float
+    seed_costs: np.ndarray | None = None
+    raced: list[dict] | None = None
 
     def document(self) -> dict:
         """The plan document's ``route_stage`` entry."""
         doc = {
             "corridors": [np.round(c, 6).tolist() for c in self.stage.corridors],
             "chosen": self.chosen,
+            "raced": self.raced,
             "evaluations": self.evaluations,
             "runtime_s": round(self.runtime_s, 4),
         }
@@ -435,8 +489,12 @@ def seed_run(
         return Seeding(None, stage, -1, 0, time.perf_counter() - t0)
     f, _ = problem.evaluate(seeds)
     best = int(np.argmin(f))
-    x = seeds[best]
+    x0 = seed_copies(problem, seeds[best], seed, copies)
+    return Seeding(x0, stage, best, len(seeds), time.perf_counter() - t0, f)
+
+
+def seed_copies(problem, x: np.ndarray, seed: int, copies: int) -> np.ndarray:
+    """``x`` and ``copies - 1`` copies of it moved by normal steps of 1 % of each range."""
     rng = np.random.default_rng([seed, 11])
     noise = 0.01 * (problem.upper - problem.lower) * rng.standard_normal((copies - 1, len(x)))
-    x0 = np.vstack([x, problem.canonical(np.clip(x + noise, problem.lower, problem.upper))])
-    return Seeding(x0, stage, best, len(seeds), time.perf_counter() - t0)
+    return np.vstack([x, problem.canonical(np.clip(x + noise, problem.lower, problem.upper))])

@@ -37,13 +37,15 @@ from uavplan.planner.scenario import MAX_THREATS, Bounds, PeaksTerrain, Scenario
 from uavplan.planner.terrain import TerrainMap
 
 OUT = Path(__file__).parent / "scenarios"
+HOLDOUT = Path(__file__).parent / "holdout"
+HOLDOUT_OFFSET = 100  # the holdout set: the same kinds and counts, seeds 101, 102, ...
 DIRECTIONS = ("E", "NE", "N", "NW", "W", "SW", "S", "SE")
 UAV_KM = {"max_curvature": 1 / 30, "max_climb_deg": 30, "min_clearance": 0.02}
 
 
-def suite() -> list[tuple[str, int]]:
-    """(kind, seed) of every scenario, in a fixed order."""
-    names = [(f"dir-{d}", 1) for d in DIRECTIONS]
+def suite(offset: int = 0) -> list[tuple[str, int]]:
+    """(kind, seed) of every scenario, in a fixed order; ``offset`` is added to every seed."""
+    names = [(f"dir-{d}", 1 + offset) for d in DIRECTIONS]
     for kind, seeds in (
         ("wall", 3),
         ("defended", 3),
@@ -54,7 +56,7 @@ def suite() -> list[tuple[str, int]]:
         ("dense", 1),
         ("metres", 2),
     ):
-        names += [(kind, s) for s in range(1, seeds + 1)]
+        names += [(kind, s + offset) for s in range(1, seeds + 1)]
     return names
 
 
@@ -357,14 +359,20 @@ def load_suite() -> list[Scenario]:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--check", action="store_true", help="compare with the committed files")
+    ap.add_argument(
+        "--holdout",
+        action="store_true",
+        help=f"the holdout set (seeds + {HOLDOUT_OFFSET}) in {HOLDOUT.name}/ instead",
+    )
     args = ap.parse_args(argv)
-    OUT.mkdir(exist_ok=True)
+    out = HOLDOUT if args.holdout else OUT
+    out.mkdir(exist_ok=True)
     bad = 0
-    for kind, seed in suite():
+    for kind, seed in suite(HOLDOUT_OFFSET if args.holdout else 0):
         doc = scenario_doc(kind, seed)
         scenario = Scenario.model_validate(doc)  # valid, or this raises naming the field
         ok = connected(scenario)
-        path = OUT / f"{doc['name']}.json"
+        path = out / f"{doc['name']}.json"
         text = json.dumps(doc, indent=1) + "\n"
         same = path.exists() and path.read_text() == text
         if not args.check:

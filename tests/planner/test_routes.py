@@ -3,15 +3,24 @@
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
-from uavplan.planner.planning import make_plan
-from uavplan.planner.problem import PathProblem
-from uavplan.planner.routes import find_corridors, route_seeds
+from uavplan.planner.planning import RACE_FE, make_plan
+from uavplan.planner.problem import TERMS, PathProblem
+from uavplan.planner.routes import (
+    RouteOptions,
+    build_grid,
+    find_corridors,
+    fit_control_points,
+    pull_taut,
+    route_seeds,
+)
 from uavplan.planner.scenario import Scenario
 
 WALL_X = 50.0
+SHIPPED = Path(__file__).parents[2] / "scenarios" / "paper-table3.json"
 
 
 def walled(gaps=(), radars=(), plug=()):
@@ -143,3 +152,44 @@ def test_corridors_in_any_direction_reach_the_goal_without_going_back(heading):
     for line in stage.corridors:
         assert np.allclose(line[0], s) and np.allclose(line[-1], g)
         assert np.all(np.diff(line @ u) >= -1e-9)
+
+
+def test_pulled_taut_a_zigzag_in_the_open_is_one_straight_leg_and_a_wall_is_never_cut():
+    grid = build_grid(walled(gaps=[11.5]))
+    zigzag = np.array([[10, 30], [15, 32], [20, 28], [25, 32], [30, 30]], float)
+    assert np.array_equal(pull_taut(zigzag, grid), zigzag[[0, -1]])
+    # round the wall through the gap: no shortcut may cross a wall cell
+    line = np.array([[10, 30], [45, 11.5], [55, 11.5], [90, 30]], float)
+    taut = pull_taut(line, grid)
+    length = [np.hypot(*np.diff(p, axis=0).T).sum() for p in (line, taut)]
+    assert len(taut) < len(line) and length[1] < length[0]
+    for a, b in zip(taut[:-1], taut[1:], strict=True):
+        t = np.linspace(0, 1, 400)[:, None]
+        for x, y in a + t * (b - a):
+            assert not grid.wall[grid.index(x, y)]
+
+
+def test_the_fit_keeps_the_seed_out_of_the_zone_the_corridor_rounds():
+    # a zone of radius 6 on the straight line; the corridor's corner touches its edge, which
+    # the smoothing fit would cut into without the repair
+    doc = walled().model_dump(mode="json")
+    doc["no_fly_zones"] = [{"x": 50, "y": 30, "radius": 6}]
+    problem = PathProblem(Scenario.model_validate(doc))
+    corner = np.array([[10, 30], [50, 36.2], [90, 30]], float)
+    bare = fit_control_points(problem, corner, RouteOptions(repairs=0))
+    fitted = fit_control_points(problem, corner)
+    no_fly = TERMS.index("no_fly")
+    assert problem.terms(bare[None])[0][no_fly] > 0  # the case is real
+    assert problem.terms(fitted[None])[0][no_fly] == 0
+
+
+def test_near_tied_corridors_are_settled_by_a_race_and_it_is_deterministic():
+    scenario = Scenario.model_validate_json(SHIPPED.read_text())
+    a = make_plan(scenario, seed=3, max_fe=8000)
+    b = make_plan(scenario, seed=3, max_fe=8000)
+    raced = a["route_stage"]["raced"]
+    assert raced == b["route_stage"]["raced"] and a["cost"] == b["cost"]
+    assert len(raced) >= 2  # the shipped scenario's two cheapest seeds are 0.3 % apart
+    best = min(raced, key=lambda r: (r["violation"], r["cost"]))
+    assert a["route_stage"]["chosen"] == best["corridor"]
+    assert a["evaluations"] == 8000 and a["route_stage"]["evaluations"] >= 2 * RACE_FE
