@@ -97,22 +97,54 @@ def load_best(names: list[str]) -> dict:
 
 
 def record_best(table: dict, rec: dict) -> bool:
+    """Keep ``rec`` if it is feasible and beats the scenario's best, or its own spec's best
+    (``by_spec``, keyed ``algorithm:init:max_fe``); True if the table changed."""
     name = rec["name"]
-    if rec["violation"] != 0 or (name in table and table[name]["cost"] <= rec["cost"]):
+    if rec["violation"] != 0:
         return False
-    table[name] = {k: rec[k] for k in ("cost", "algorithm", "init", "seed", "max_fe", "x")}
-    return True
+    entry = table.get(name)
+    by_spec = dict(entry.get("by_spec", {})) if entry else {}
+    spec = f"{rec['algorithm']}:{rec['init']}:{rec['max_fe']}"
+    changed = spec not in by_spec or rec["cost"] < by_spec[spec]["cost"]
+    if changed:
+        by_spec[spec] = {"cost": rec["cost"], "seed": rec["seed"]}
+    if entry is None or rec["cost"] < entry["cost"]:
+        entry = {k: rec[k] for k in ("cost", "algorithm", "init", "seed", "max_fe", "x")}
+        changed = True
+    table[name] = {**entry, "by_spec": dict(sorted(by_spec.items()))}
+    return changed
 
 
 def save_best(table: dict) -> None:
     """Write the table, keeping any better entry another process wrote meanwhile."""
     on_disk = json.loads(BEST.read_text()) if BEST.exists() else {}
     for name, entry in on_disk.items():
-        if name not in table or entry["cost"] < table[name]["cost"]:
-            table[name] = entry
+        mine = table.get(name)
+        if mine is None or entry["cost"] < mine["cost"]:
+            table[name] = {**entry, "by_spec": mine.get("by_spec", {}) if mine else {}}
+        specs = table[name].setdefault("by_spec", {})
+        for spec, best in entry.get("by_spec", {}).items():
+            if spec not in specs or best["cost"] < specs[spec]["cost"]:
+                specs[spec] = best
+        table[name]["by_spec"] = dict(sorted(specs.items()))
     tmp = BEST.with_name(f".{BEST.name}.{os.getpid()}.tmp")
     tmp.write_text(json.dumps({k: table[k] for k in sorted(table)}, indent=1) + "\n")
     os.replace(tmp, BEST)
+
+
+def spec_table(table: dict, names: list[str]) -> None:
+    """Each spec's best cost per scenario, as the gap to the scenario's best (- : no feasible
+    run of that spec)."""
+    specs = sorted({s for n in names for s in table[n].get("by_spec", {})})
+    labels = [f"{a} {i} {int(fe) // 1000}k" for a, i, fe in (s.split(":") for s in specs)]
+    print(f"{'scenario':14s} {'best':>10s} " + " ".join(f"{s:>21s}" for s in labels))
+    for n in names:
+        row, best = table[n].get("by_spec", {}), table[n]["cost"]
+        cells = [
+            f"{(row[s]['cost'] / best - 1) * 100:20.2f}%" if s in row else f"{'-':>21s}"
+            for s in specs
+        ]
+        print(f"{n:14s} {best:10.2f} " + " ".join(cells))
 
 
 def report(records: list[dict], table: dict, names: list[str]) -> None:
@@ -186,6 +218,12 @@ def main(argv=None) -> int:
     ap.add_argument("--json", help="also write every run's record here")
     ap.add_argument("--no-record", action="store_true", help="leave the best-known table alone")
     ap.add_argument("--report", metavar="JSON", help="only print the figures of stored --json runs")
+    ap.add_argument(
+        "--backfill",
+        metavar="JSON",
+        help="record the runs of a stored --json file in the table (by_spec included)",
+    )
+    ap.add_argument("--table", action="store_true", help="print each spec's best per scenario")
     args = ap.parse_args(argv)
     os.environ["OPENBLAS_NUM_THREADS"] = "1"
     from uavplan.planner import planning
@@ -221,6 +259,15 @@ def main(argv=None) -> int:
         for n in names
     ]
     table = load_best(names)
+    if args.table:
+        spec_table(table, [n for n in names if n in table])
+        return 0
+    if args.backfill:
+        for rec in json.loads(Path(args.backfill).read_text()):
+            if rec["name"] in names:
+                record_best(table, rec)
+        save_best(table)
+        return 0
     if args.report:
         records = json.loads(Path(args.report).read_text())
         report(records, table, [n for n in names if n in table])

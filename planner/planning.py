@@ -61,7 +61,7 @@ def seeded_minimize(problem, algorithm, seed, max_fe, progress=None, init="route
     seeding = seed_run(problem, seed, max_fe, copies=SEED_COPIES, options=ROUTE_OPTIONS)
     # a run with no corridor to start from is the paper's random start, with its own step
     options = SEEDED_OPTIONS.get(algorithm, {}) if seeding.x0 is not None else {}
-    _race(problem, algorithm, seed, max_fe, seeding, options)
+    _race(problem, seed, max_fe, seeding)
     used = seeding.evaluations
 
     def shifted(done, total):
@@ -83,11 +83,14 @@ def seeded_minimize(problem, algorithm, seed, max_fe, progress=None, init="route
     return result, seeding
 
 
-def _race(problem, algorithm, seed, max_fe, seeding, options) -> None:
+def _race(problem, seed, max_fe, seeding) -> None:
     """Settle a near tie between corridors with short runs: every corridor whose seed costs
-    within ``RACE_TIE`` of the cheapest gets a run of ``RACE_FE`` FEs from its seed, and the
-    best of those runs (feasible first, then cost) seeds the main run.  Updates ``seeding``
-    in place: its ``x0``, ``chosen``, ``evaluations``, ``runtime_s`` and ``raced``.
+    within ``RACE_TIE`` of the cheapest gets a GBSO-CR run of ``RACE_FE`` FEs from its seed
+    (``SEEDED_OPTIONS``), and the corridor of the best run (least violation, then cost) wins.
+    The main run starts from the winner's fitted seed, not from its race, and the racer is
+    always GBSO-CR, so that the stage hands every algorithm the same seeds (the seeded Table 5
+    stays fair).  Updates ``seeding`` in place: ``x0``, ``chosen``, ``evaluations`` (the races
+    count in the budget), ``runtime_s`` and ``raced``.
 
     Seeds a few per cent apart are no guide to where their corridors lead: on the shipped
     scenario the two cheapest seeds cost 1128.0 and 1131.6, and refine to 1116 and 1025."""
@@ -99,22 +102,21 @@ def _race(problem, algorithm, seed, max_fe, seeding, options) -> None:
     if len(contenders) < 2 or len(contenders) * RACE_FE > (max_fe - seeding.evaluations) // 2:
         return
     t0 = time.perf_counter()
+    seeds = seeding.stage.seeds
     runs = [
         minimize(
             problem,
-            algorithm,
+            "gbso-cr",
             seed=seed,
             max_fe=RACE_FE,
-            x0=seed_copies(problem, seeding.stage.seeds[k], seed, SEED_COPIES),
-            **options,
+            x0=seed_copies(problem, seeds[k], seed, SEED_COPIES),
+            **SEEDED_OPTIONS["gbso-cr"],
         )
         for k in contenders
     ]
-    win = min(
-        range(len(runs)), key=lambda i: (runs[i].violation > 0, runs[i].violation, runs[i].cost)
-    )
-    seeding.x0 = seed_copies(problem, runs[win].x, seed, SEED_COPIES)
+    win = min(range(len(runs)), key=lambda i: (runs[i].violation, runs[i].cost))
     seeding.chosen = int(contenders[win])
+    seeding.x0 = seed_copies(problem, seeds[seeding.chosen], seed, SEED_COPIES)
     seeding.evaluations += sum(r.evaluations for r in runs)
     seeding.runtime_s += time.perf_counter() - t0
     seeding.raced = [
