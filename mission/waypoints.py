@@ -23,34 +23,45 @@ its mission also flew 626.5 m inside a radar circle the spline avoided.  The two
 plan two waypoints (18 became 20).
 
 Acceptance radii (param2 of each ``MAV_CMD_NAV_WAYPOINT``).  A fixed-wing autopilot takes the
-next leg as soon as it is within the waypoint's acceptance radius (ArduPlane: param2, or its
-``WP_RADIUS`` for 0, scaled by EAS2TAS^2 with height, then capped by L1 and scaled down for turns
-under 90 degrees: ``AP_L1_Control::turn_distance``), then turns under L1 guidance onto the next
-leg: it cuts the corner, inside the angle of the two legs, by more the earlier it switches.  So
-each waypoint gets its own radius (:func:`acceptance_radii`): the default, unless
+next leg as soon as it is within the waypoint's acceptance radius, then turns under L1 guidance
+onto the next leg: it cuts the corner, inside the angle of the two legs, by more the earlier it
+switches, and swings out beyond the next leg, outside the corner, by more the later it does.
+ArduPlane (``commands_logic.cpp``, ``verify_nav_wp``) takes an explicit param2 as it is; only for
+param2 = 0 does it use ``WP_RADIUS``, scaled by EAS2TAS^2 with height, capped by L1 and scaled
+down for turns under 90 degrees (``AP_L1_Control::turn_distance``).  So each waypoint gets its
+own radius (:func:`acceptance_radii`): the default, unless
 
-- a vehicle switching on its incoming leg at the radius (grown by ArduPlane's EAS2TAS^2 at the
-  waypoint's height above MSL: the earliest ArduPlane or the validator switches), then flying
-  the validator's L1 law within the bank limit at cruise speed (:func:`turn_tracks`, a kinematic
-  model, bank taken at once, which turns sooner and so cuts deeper than a rolling aircraft), would
-  come nearer a no-fly zone or the terrain than a leg may; or
+- a vehicle switching on its incoming leg at the radius, then flying the validator's L1 law
+  within the bank limit at cruise speed, rolling in with a lag (:func:`turn_tracks`, a kinematic
+  model calibrated against JSBSim), would come nearer a no-fly zone or the terrain than a leg
+  may, inside the corner or outside it.  The inside is checked with the radius grown by EAS2TAS^2
+  at the waypoint's height above MSL, a deliberate safety margin (what ArduPlane does to
+  ``WP_RADIUS``, not to param2; 6.0 % at 600 m MSL), the outside with the radius as written; or
 - the radius exceeds half of either adjacent leg: then a vehicle taking one waypoint would already
   be inside the next one's circle and skip it (both autopilots take the next leg at once).
 
 Such a waypoint gets the largest whole metre (ArduPlane stores param2 as whole metres, up to 255)
 down to 1 m that satisfies both; the exporter's notes list every radius below the default, item
-by item.  The turn is modelled for the aircraft given (``aircraft``, ``--aircraft``), or for every
-shipped profile, the smallest radius winning, when none is given.  Not modelled: the vehicle off
+by item.  Where no radius keeps the turn as far off as a leg must (a zone on each side of the
+corner), it gets the radius whose turn comes least close (the asked one unless a smaller one
+does better), and a note says so and by how much.  The turn is modelled for the aircraft given
+(``aircraft``, ``--aircraft``), or for every shipped profile, the smallest radius winning, when
+none is given.  Not modelled: the vehicle off
 its leg when it switches, wind, and a turn still under way when the next waypoint's circle is
 reached (the half-leg cap keeps that rare).  Shrinking the radius was preferred to adding
 waypoints: it keeps the legs (and the tolerance's proof above) as they are, and costs nothing
 where no zone or hill is near.  Measured on the valley plan above (Aerosonde, origin 46.5, 7.9,
-600): its 20 waypoints keep 50 m except one at 41 m; flown in JSBSim the mission is flyable,
-passes 0.71 m outside the zone and flies 57.7 m inside the radar (the old 18-waypoint export with
-50 m everywhere: 0.08 m inside the zone, not flyable).  There the legs' margin is what keeps the
-flight out; the radii matter where a turn is sharp beside a zone:
-on a hand-made path 1.5 m round a zone (``tests/mission/corner.py``) the same waypoints with 50 m
-everywhere fly 0.24 m into it, with the fitted radii (16-22 m near it) 0.69 m outside.
+600): its 20 waypoints keep 50 m; flown in JSBSim the mission is flyable, passes 0.71 m outside
+the zone, radar exposure 58.7 (the old 18-waypoint export with 50 m everywhere, flown by today's
+validator: its track 0.043 m inside the zone, reported 0.03 m deep, not flyable).  There the legs'
+margin is what keeps the flight out.  On a hand-made path 1.5 m round a zone
+(``tests/mission/corner.py``, ``corner_plan``) the same waypoints with 50 m everywhere fly 0.24 m
+into it, with the fitted radii (17-22 m, set there by the half-leg cap) 0.69 m outside.  Where
+the turn model alone decides (``sharp_corner_plan``: a 70-degree corner, a 10 m zone inside it),
+50 m flies 1.52 m into the zone and the fitted 25 m 3.74 m outside; with a 200 m zone outside the
+turn as well, no radius keeps the model's full leg margin on both sides and the one coming least
+close, 38 m, flies 1.82 m and 19.04 m outside the two (17 m, which the instant-bank model chose,
+flew into the outer one).
 
 Defaults.  The acceptance radius is 50 m (``DEFAULT_ACCEPTANCE_RADIUS_M``); the tolerance is half
 of it, because a fixed-wing vehicle that may pass a waypoint anywhere within the acceptance radius
@@ -132,6 +143,7 @@ TURN_STEP_M = 2.0
 TURN_HORIZON_L1 = 5.0
 TURN_SLACK_M = 1e-3  # the turn model's integration noise
 G = 9.80665
+ROLL_LAG_S = 0.6  # the bank's first-order lag: see turn_tracks
 
 
 class ExportRefused(UserError):
@@ -326,6 +338,7 @@ class TurnModel:
     speed_mps: float
     l1_m: float
     bank_limit_rad: float
+    roll_lag_s: float = 0.0
 
     @classmethod
     def of(cls, name: str) -> TurnModel:
@@ -335,7 +348,8 @@ class TurnModel:
         v = float(profile["cruise_speed_mps"])
         gains = profile["gains"]
         l1 = gains["l1_damping"] * gains["l1_period_s"] * v / math.pi
-        return cls(name, v, float(l1), math.radians(profile["bank_limit_deg"]))
+        bank = math.radians(profile["bank_limit_deg"])
+        return cls(name, v, float(l1), bank, ROLL_LAG_S)
 
 
 def turn_models(aircraft: str | None) -> list[TurnModel]:
@@ -346,7 +360,8 @@ def turn_models(aircraft: str | None) -> list[TurnModel]:
 
 
 def eas2tas_squared(alt_msl_m: np.ndarray) -> np.ndarray:
-    """rho0 / rho in the ISA troposphere: ArduPlane scales WP_RADIUS (and param2) by this."""
+    """rho0 / rho in the ISA troposphere: ArduPlane scales WP_RADIUS (param2 = 0) by this; an
+    explicit param2 it flies as written."""
     h = np.clip(np.asarray(alt_msl_m, dtype=float), -500.0, 11_000.0)
     return (1.0 - 2.25577e-5 * h) ** -4.2559
 
@@ -357,10 +372,21 @@ def turn_tracks(
     """The horizontal track (M, S, 2) of a vehicle that flies leg a-b (M corners, (M, 2) each),
     turns onto leg b-c ``switch_m`` (M,) before b, on the line, and then follows b-c under L1
     guidance (the validator's law: the target ``L1`` ahead of the nearest point of the line,
-    lateral acceleration ``2 V^2 sin(eta) / L1`` within the bank limit, the bank taken at once),
-    every ``TURN_STEP_M`` for ``TURN_HORIZON_L1`` L1 distances and half a circle at the bank limit
-    past the switch (a sharp corner overshoots by up to the turn radius); and the along-leg
-    position (M, S) on b-c of each point."""
+    lateral acceleration ``2 V^2 sin(eta) / L1`` within the bank limit), every ``TURN_STEP_M``
+    for ``TURN_HORIZON_L1`` L1 distances and half a circle at the bank limit past the switch (a
+    sharp corner overshoots by up to the turn radius); and the along-leg position (M, S) on b-c
+    of each point.
+
+    The bank follows the one the law asks for with a first-order lag of ``model.roll_lag_s``
+    (``ROLL_LAG_S``, 0.6 s), wings level at the switch.  Taken at once (the model before), the
+    bank turned the vehicle sooner than it flies: too cautious inside the corner and short of
+    the overshoot outside it, so a radius shrunk for a zone inside could fly into one outside.
+    Calibrated on a 70-degree corner (``tests/mission/corner.py``, ``sharp_corner_plan``) flown
+    by the Aerosonde in JSBSim with 17, 30 and 50 m at every waypoint: overshoot outside the
+    outgoing leg 55.1, 42.1 and 23.5 m flown; 42.4, 30.2 and 11.7 m with the bank at once;
+    54.1, 41.9 and 23.3 m with a 0.5 s lag.  0.6 s is kept as a margin over that fit.  The same
+    corner flown by the c172x at 17 and 50 m overshot 233.0 and 210.9 m, the model (0.5 s)
+    294.7 and 263.7 m: conservative there."""
     u_in = _unit(b - a)
     u_out = _unit(c - b)
     s = np.minimum(switch_m, np.hypot(*(b - a).T))
@@ -368,6 +394,8 @@ def turn_tracks(
     h = u_in.copy()
     v, l1 = model.speed_mps, model.l1_m
     dt = TURN_STEP_M / v
+    lag = 1.0 - math.exp(-dt / model.roll_lag_s) if model.roll_lag_s > 0 else 1.0
+    bank = np.zeros(len(a))  # wings level on the incoming leg
     a_max = G * math.tan(model.bank_limit_rad)
     turn_radius = v * v / a_max
     horizon = float(s.max(initial=0.0)) + TURN_HORIZON_L1 * l1 + math.pi * turn_radius
@@ -382,8 +410,9 @@ def turn_tracks(
         los = b + reach[:, None] * u_out - p
         eta = -np.arctan2(h[:, 0] * los[:, 1] - h[:, 1] * los[:, 0], np.einsum("ij,ij->i", h, los))
         eta = np.clip(eta, -math.pi / 2, math.pi / 2)
-        lateral = np.clip(2 * v * v * np.sin(eta) / l1, -a_max, a_max)  # + right
-        turn = -lateral / v * dt  # a right turn is clockwise
+        wanted = np.clip(2 * v * v * np.sin(eta) / l1, -a_max, a_max)  # + right
+        bank += lag * (np.arctan(wanted / G) - bank)
+        turn = -G * np.tan(bank) / v * dt  # a right turn is clockwise
         cos, sin = np.cos(turn), np.sin(turn)
         h = np.column_stack([cos * h[:, 0] - sin * h[:, 1], sin * h[:, 0] + cos * h[:, 1]])
         p = p + h * (v * dt)
@@ -407,11 +436,21 @@ def turn_margins(
     keep: the zone floor of each no-fly zone, and the terrain clearance of the stretch (the
     lesser of ``uav.min_clearance`` and the spline's own between the neighbouring waypoints).
     Returned as (M, 2): the no-fly margin, the terrain margin.  Negative: the turn comes closer
-    than a leg may."""
+    than a leg may.  ``alt_msl_m`` is the origin's height above MSL."""
+    b = checker.pts[np.asarray(kept)[corners]]
+    # ArduPlane flies param2 as written; grown by EAS2TAS^2 (what it does to WP_RADIUS only) it
+    # is a margin on the inside of the corner: both switches are flown, the worse one counts
+    grown = radii * eas2tas_squared(alt_msl_m + b[:, 2])
+    return np.minimum(
+        _turn_margins(checker, kept, corners, grown, model),
+        _turn_margins(checker, kept, corners, np.asarray(radii, dtype=float), model),
+    )
+
+
+def _turn_margins(checker, kept, corners, switch, model) -> np.ndarray:
     pts, idx = checker.pts, np.asarray(kept)
     ia, ib, ic = idx[corners - 1], idx[corners], idx[corners + 1]
     a, b, c = pts[ia], pts[ib], pts[ic]
-    switch = radii * eas2tas_squared(alt_msl_m + b[:, 2])  # ArduPlane's worst case
     track, along = turn_tracks(a[:, :2], b[:, :2], c[:, :2], switch, model)
     len_out = np.hypot(*(c - b)[:, :2].T)
     past = along > len_out[:, None]  # beyond c the next turn's model takes over
@@ -442,8 +481,8 @@ def acceptance_radii(
     - its circle would overlap a neighbour's: no radius exceeds half of either adjacent leg
       (horizontal), so a vehicle that takes one waypoint is never already inside the next one's
       circle and skips it (ArduPlane and the validator would both take the next leg at once);
-    - a vehicle that turns for the next leg anywhere within it (ArduPlane's radius grows by
-      EAS2TAS^2 with height, and this takes the grown one) would, on its L1 turn
+    - a vehicle that turns for the next leg at it (and, as a margin inside the corner, at it
+      grown by EAS2TAS^2, which ArduPlane applies to WP_RADIUS only) would, on its L1 turn
       (:func:`turn_tracks`, for each of ``models``), come closer to a no-fly zone or the terrain
       than a leg may (:func:`turn_margins`).
 
@@ -469,8 +508,9 @@ def acceptance_radii(
     bad = corners[first.min(axis=1) < -TURN_SLACK_M]
     cause = np.where(first[bad - 1, 0] <= first[bad - 1, 1], "no-fly zone", "terrain")
     ladder = np.unique(np.floor(np.geomspace(MIN_ACCEPTANCE_RADIUS_M, default, 16)))[::-1]
-    best = np.full(len(bad), -np.inf)
-    chosen = np.full(len(bad), MIN_ACCEPTANCE_RADIUS_M)
+    # with no radius clear, the one whose turn comes least close; the asked one unless beaten
+    best = first.min(axis=1)[bad - 1]
+    chosen = radii[bad - 1].copy()
     undecided = np.ones(len(bad), bool)
     failed = radii[bad - 1].copy()  # the least radius known to cut too close
     for r in ladder:
@@ -514,8 +554,12 @@ def acceptance_radii(
         )
     if undecided.any():
         left = zip(bad[undecided], best[undecided], strict=True)
-        worst = ", ".join(f"item {k + 1} ({-m:.2f} m)" for k, m in left)
-        notes.append(f"even the smallest acceptance radius turns closer than a leg may at {worst}")
+        worst = ", ".join(f"item {k + 1}: {radii[k - 1]:g} m ({-m:.2f} m)" for k, m in left)
+        notes.append(
+            "no acceptance radius keeps the turn as far from a no-fly zone or the terrain as a "
+            "leg must; kept the radius whose turn comes least close (the asked one unless a "
+            f"smaller one does better), and how much closer than a leg it comes: {worst}"
+        )
     return radii, notes
 
 

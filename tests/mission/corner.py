@@ -49,3 +49,34 @@ def with_fixed_radius(items, radius: float) -> list[MissionItem]:
         else it
         for k, it in enumerate(items)
     ]
+
+
+# A 70-degree corner laid by hand (a 130 m spline arc) with a 10 m zone inside it, 10.7 m off the
+# spline; ``outside`` adds a 200 m zone outside the turn, its edge about 29 m beyond the spline.
+SHARP_FREE = [
+    [150.0, 0.0],
+    [315.0, 0.0],
+    [480.0, 0.0],
+    [645.0, 0.0],
+    [810.0, 0.0],
+    [870.0, 0.0],
+    [935.0, 17.416697508022978],
+    [982.5833024919771, 65.00000000000001],
+    [1000.0, 130.0],
+    [1000.0, 190.0],
+    [1000.0, 355.0],
+    [1000.0, 520.0],
+    [1000.0, 685.0],
+    [1000.0, 850.0],
+]
+INSIDE_ZONE = {"x": 930.69, "y": 41.89, "radius": 10.0}
+OUTSIDE_ZONE = {"x": 1208.800620498003, "y": 27.288697567000725, "radius": 200.0}
+
+
+@cache
+def sharp_corner_plan(outside: bool = False):
+    free = np.column_stack([np.array(SHARP_FREE), np.full(len(SHARP_FREE), Z0)])
+    zones = [INSIDE_ZONE, OUTSIDE_ZONE] if outside else [INSIDE_ZONE]
+    plan = hand_plan(_scenario(len(free), circles=zones), free)
+    assert plan.feasible
+    return plan

@@ -14,7 +14,7 @@ from uavplan.planner.scenario import load_scenario
 from uavplan.validator import validate_plan
 from uavplan.validator.mission import load_mission, mission_route
 
-from tests.mission.corner import corner_plan, with_fixed_radius
+from tests.mission.corner import corner_plan, sharp_corner_plan, with_fixed_radius
 from tests.validator import handmade
 from uavplan.cli import main
 from uavplan.commands import with_aircraft_limits
@@ -95,6 +95,48 @@ def test_fitted_radii_keep_the_turns_out_of_a_no_fly_corner(tmp_path):
     assert fitted["mission"]["acceptance_radius_min_m"] == min(radii)
     fixed = validate_plan(plan, "aerosonde", origin=ORIGIN, mission=with_fixed_radius(items, 50.0))
     assert no_fly(fixed)
+
+
+def zone_gaps(plan, report):
+    track = np.array(report["track"], dtype=float)
+    return [
+        float(np.hypot(track[:, 1] - z.x, track[:, 2] - z.y).min() - z.radius)
+        for z in plan.scenario.no_fly_zones
+    ]
+
+
+def fitted_radii(items):
+    return [it.params[1] for it in items[2:] if it.command == MAV_CMD_NAV_WAYPOINT]
+
+
+def test_the_turn_model_alone_keeps_a_sharp_corner_out_of_the_zone_inside_it():
+    """A 70-degree corner with a 10 m zone inside it: no leg comes near the zone and no leg is
+    short, so only the turn model (turn_margins) can shrink the corner's radius.  At 50 m the
+    Aerosonde cuts into the zone (measured: 1.52 m); at the fitted radius it keeps out (25 m:
+    3.74 m outside).  Stubbing the turn model out leaves 50 m and fails here."""
+    plan = sharp_corner_plan()
+    items = build_mission(plan, ORIGIN, aircraft="aerosonde").items
+    radii = fitted_radii(items)
+    assert radii[0] < 50.0 and radii[1:] == [50.0, 50.0]
+    fitted = validate_plan(plan, "aerosonde", origin=ORIGIN, mission=items)
+    assert fitted["flyable"], fitted["violations"]
+    assert zone_gaps(plan, fitted)[0] > 0.0
+    fixed = validate_plan(plan, "aerosonde", origin=ORIGIN, mission=with_fixed_radius(items, 50.0))
+    assert no_fly(fixed) and zone_gaps(plan, fixed)[0] < 0.0
+
+
+def test_the_turn_model_keeps_the_outside_of_a_corner_too():
+    """The same corner with a 200 m zone outside the turn, its edge about 29 m beyond the
+    spline: a radius small enough for the inside zone must not swing the Aerosonde into the
+    outside one.  The instant-bank model picked 17 m (17 m at every waypoint flew 0.96 m into
+    the outside zone); the model with the roll-in picks one that keeps out of both (38 m:
+    1.82 m outside the inner zone, 19.04 m outside the outer one)."""
+    plan = sharp_corner_plan(outside=True)
+    items = build_mission(plan, ORIGIN, aircraft="aerosonde").items
+    assert 17.0 < fitted_radii(items)[0] < 50.0
+    report = validate_plan(plan, "aerosonde", origin=ORIGIN, mission=items)
+    assert report["flyable"], report["violations"]
+    assert min(zone_gaps(plan, report)) > 0.0
 
 
 def test_the_spline_of_the_corner_plan_is_flyable():
