@@ -40,7 +40,8 @@ own radius (:func:`acceptance_radii`): the default, unless
 - the radius exceeds half of either adjacent leg: then a vehicle taking one waypoint would already
   be inside the next one's circle and skip it (both autopilots take the next leg at once).
 
-Such a waypoint gets the largest whole metre (ArduPlane stores param2 as whole metres, up to 255)
+Such a waypoint gets the largest whole metre (ArduPlane truncates param2 to whole metres and
+takes at most 255: the asked radius is written that way too, with a note, :func:`written_radius`)
 down to 1 m that satisfies both; the exporter's notes list every radius below the default, item
 by item.  Where no radius keeps the turn as far off as a leg must (a zone on each side of the
 corner), it gets the radius whose turn comes least close (the asked one unless a smaller one
@@ -137,6 +138,7 @@ MAX_DENSE_SAMPLES = 100_000
 PATH_MISMATCH_LIMIT_M = 1.0
 MIN_TOLERANCE_M = 0.5
 MIN_ACCEPTANCE_RADIUS_M = 1.0
+MAX_ACCEPTANCE_RADIUS_M = 255.0  # ArduPlane: MIN(0xFF, param2)
 ZONE_MARGIN_KEPT = 0.5  # of the spline's margin from a no-fly zone, by every leg and turn
 THREAT_DEPTH_SLACK = 0.01  # of the tolerance: how much deeper than the spline a leg may go
 TURN_STEP_M = 2.0
@@ -578,7 +580,8 @@ def build_mission(
 ) -> Mission:
     """The mission of ``plan`` about ``origin``; ``aircraft`` is whose turn the acceptance radii
     are fitted to (every shipped profile's when None); raises UserError for bad options."""
-    acceptance = _positive("acceptance_radius", acceptance_radius_m, DEFAULT_ACCEPTANCE_RADIUS_M)
+    asked = _positive("acceptance_radius", acceptance_radius_m, DEFAULT_ACCEPTANCE_RADIUS_M)
+    acceptance, asked_note = written_radius(asked)
     tolerance = _positive("tolerance", tolerance_m, acceptance / 2)
     if tolerance < MIN_TOLERANCE_M:
         raise UserError(
@@ -594,6 +597,7 @@ def build_mission(
     pts = spline_points_m(plan, tolerance / 2)
     checker = _LegChecker(pts, plan, tolerance)
     kept, notes = _fit_items(checker, max_items - fixed)
+    notes = asked_note + notes
     radii, radius_notes = acceptance_radii(
         checker, kept, acceptance, turn_models(aircraft), origin.alt
     )
@@ -633,6 +637,22 @@ def build_mission(
         max_deviation_m=max_deviation_m(checker, kept),
         notes=notes,
     )
+
+
+def written_radius(asked: float) -> tuple[float, list[str]]:
+    """The acceptance radius ArduPlane flies for ``asked`` metres, and a note when they differ: it
+    keeps param2 as whole metres (truncated) and takes at most 255 (``MIN(0xFF, acp)``); at least
+    ``MIN_ACCEPTANCE_RADIUS_M``, as 0 would mean its WP_RADIUS.  The file gets what is flown, so
+    the validator flies what the vehicle does."""
+    r = float(min(max(math.floor(asked), MIN_ACCEPTANCE_RADIUS_M), MAX_ACCEPTANCE_RADIUS_M))
+    if r == asked:
+        return r, []
+    why = (
+        f"caps param2 at {MAX_ACCEPTANCE_RADIUS_M:g} m"
+        if asked > MAX_ACCEPTANCE_RADIUS_M
+        else f"flies param2 in whole metres, truncated (at least {MIN_ACCEPTANCE_RADIUS_M:g} m)"
+    )
+    return r, [f"acceptance radius {asked:g} m written as {r:g} m: ArduPlane {why}"]
 
 
 def export_refusal(plan: PlanDocument, report: dict | None = None) -> str | None:

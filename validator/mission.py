@@ -13,12 +13,14 @@ above home (item 0).  Then, as ArduPlane does:
   ``L1`` ahead of the nearest point of the line, which runs on past the waypoint), the altitude
   wanted sloping along the leg from one waypoint's altitude to the next.
 - **Acceptance**: the next leg begins when the aircraft comes within the waypoint's own
-  acceptance radius (its param2, waypoint by waypoint; 0 means the autopilot's default, taken as
-  the exporter's 50 m), or passes the line through the waypoint square to the leg, whichever
-  comes first; already within the next waypoint's radius, it takes the leg after that at once
-  (ArduPlane: at its next navigation update).  ArduPlane switches at ``min(r EAS2TAS^2, L1)``,
-  scaled down for turns under 90 degrees: never earlier than here except by the EAS2TAS^2
-  factor, which the exporter's radii allow for (:mod:`mission.waypoints`).
+  acceptance radius (its param2, waypoint by waypoint, truncated to whole metres and capped at
+  255 as ArduPlane keeps it; 0, or below 1 m, means the autopilot's default, taken as the
+  exporter's 50 m), or passes the line through the waypoint square to the leg, whichever comes
+  first; already within the next waypoint's radius, it takes the leg after that at once
+  (ArduPlane: at its next navigation update).  ArduPlane (``verify_nav_wp``) flies an explicit
+  param2 as it is, as here; only its ``WP_RADIUS`` (param2 = 0) is scaled by EAS2TAS^2, capped
+  by L1 and scaled down for turns under 90 degrees.  The exporter's radii also allow for the
+  EAS2TAS^2 growth, as a margin (:mod:`mission.waypoints`).
 - **End**: the mission is done at its last position item (the goal; a loiter or land item sits
   there too).  The end action itself (loitering, returning, landing) is named in the report but
   not flown: the plan ends at the goal, and so does its judgement.
@@ -46,6 +48,7 @@ from uavplan.mission.waypoints import (
     MAV_CMD_NAV_WAYPOINT,
     MAV_FRAME_GLOBAL,
     MAV_FRAME_GLOBAL_RELATIVE_ALT,
+    MAX_ACCEPTANCE_RADIUS_M,
 )
 from uavplan.planner.errors import UserError
 
@@ -112,6 +115,7 @@ def mission_route(items, plan, origin) -> tuple[np.ndarray, np.ndarray, dict]:
         if item.command in (MAV_CMD_NAV_TAKEOFF, MAV_CMD_NAV_WAYPOINT, MAV_CMD_NAV_LOITER_UNLIM):
             rows.append((item.lat, item.lon, _altitude_msl(item, home, k)))
             radius = item.params[1] if item.command == MAV_CMD_NAV_WAYPOINT else 0.0
+            radius = min(math.floor(radius), MAX_ACCEPTANCE_RADIUS_M)  # as ArduPlane keeps it
             radii.append(radius if radius > 0 else DEFAULT_ACCEPTANCE_RADIUS_M)
         if item.command in END_ACTIONS:
             end = END_ACTIONS[item.command]

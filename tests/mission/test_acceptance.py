@@ -22,6 +22,7 @@ from uavplan.mission.waypoints import (
     turn_tracks,
 )
 from uavplan.validator.flight import l1_distance
+from uavplan.validator.mission import mission_route
 
 from tests.mission.corner import GAP, corner_plan, sharp_corner_plan, with_fixed_radius
 from tests.mission.test_waypoints import paper_plan
@@ -188,3 +189,21 @@ def test_fitted_radii_read_back_from_wpl_and_plan(tmp_path):
     # the old export, for comparison, wrote one radius
     old = with_fixed_radius(build_mission(plan, ORIGIN).items, 50.0)
     assert {it.params[1] for it in old[2:] if it.command == MAV_CMD_NAV_WAYPOINT} == {50.0}
+
+
+@pytest.mark.parametrize(("asked", "written"), [(50.7, 50.0), (300.0, 255.0), (0.4, 1.0)])
+def test_the_asked_radius_is_written_as_arduplane_flies_it(asked, written):
+    """ArduPlane truncates param2 to whole metres and caps it at 255: the file says so."""
+    mission = build_mission(paper_plan(), ORIGIN, acceptance_radius_m=asked)
+    assert mission.acceptance_radius_m == written
+    assert set(mission.acceptance_radii_m) == {written}
+    assert any(f"{asked:g} m written as {written:g} m" in n for n in mission.notes)
+
+
+def test_the_validator_flies_param2_as_arduplane_keeps_it():
+    plan = corner_plan()
+    items = build_mission(plan, ORIGIN, aircraft="aerosonde").items
+    odd = with_fixed_radius(items, 50.7)
+    assert list(mission_route(odd, plan, ORIGIN)[1][1:]) == [50.0] * 10
+    assert list(mission_route(with_fixed_radius(items, 400.0), plan, ORIGIN)[1][1:]) == [255.0] * 10
+    assert list(mission_route(with_fixed_radius(items, 0.5), plan, ORIGIN)[1][1:]) == [50.0] * 10
