@@ -205,8 +205,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--acceptance-radius",
         type=float,
-        help="waypoint acceptance radius, m (default 50; smaller at waypoints where turning "
-        "early would cut towards a no-fly zone or terrain, as the notes say)",
+        help="waypoint acceptance radius, m (default 50; written in whole metres, 1-255, as "
+        "ArduPlane flies param2; smaller at waypoints where the turn would come too near a "
+        "no-fly zone or terrain, as the notes say)",
     )
     p.add_argument("--max-items", type=_positive_int, default=700, help="mission size limit")
     p.add_argument("--end", default="loiter", choices=("loiter", "rtl", "land", "none"))
