@@ -84,7 +84,7 @@ def validate_plan(
     if about is None:
         return build_report(profile, scenario, ref, log, origin.alt, conditions)
     report = build_report(
-        profile, scenario, ref, log, origin.alt, conditions, about["acceptance_radius_m"]
+        profile, scenario, ref, log, origin.alt, conditions, about["acceptance_radius_turns_m"]
     )
     return {**report, "mission": about}
 

@@ -22,14 +22,19 @@ above home (item 0).  Then, as ArduPlane does:
   by L1 and scaled down for turns under 90 degrees.  The exporter's radii also allow for the
   EAS2TAS^2 growth, as a margin (:mod:`mission.waypoints`).
 - **End**: the mission is done at its last position item (the goal; a loiter or land item sits
-  there too).  The end action itself (loitering, returning, landing) is named in the report but
-  not flown: the plan ends at the goal, and so does its judgement.
+  there too), reached within its radius but no more than ``GOAL_RADIUS_CAP_M`` (5 m) off it, or
+  on the line through it square to the last leg: ArduPlane would take the end action as soon as
+  it is within the goal's radius, up to 255 m short, but the plan is judged to its end (a
+  mission exported with ``--acceptance-radius 300`` used to be done 300 m short and still
+  count as at the goal).  The end action itself (loitering, returning, landing) is named in the
+  report but not flown: the plan ends at the goal, and so does its judgement.
 
 The report is the spline's (:func:`validator.report.build_report`): the path's demands are read
 from the plan's spline, which the legs follow within the exporter's tolerance; the tracking
-errors are against the legs, with the largest acceptance radius added to the cross-track
-tolerance; and the report's ``mission`` says what was flown (``acceptance_radius_m`` the largest
-radius, ``acceptance_radius_min_m`` the smallest).
+errors are against the legs, with the largest acceptance radius of a waypoint where a turn
+follows (``acceptance_radius_turns_m``; not the goal's, which used to be added) added to the
+cross-track tolerance; and the report's ``mission`` says what was flown (``acceptance_radius_m``
+the largest radius, ``acceptance_radius_min_m`` the smallest, ``goal_reached_within_m``).
 """
 
 from __future__ import annotations
@@ -59,6 +64,12 @@ END_ACTIONS = {
 }
 
 
+# The goal is reached within its own acceptance radius but no farther than this, or on the line
+# through it square to the last leg (where the spline's flight ends too).  ArduPlane would take
+# its end action at the goal's radius (up to 255 m short); the plan's judgement needs its end.
+GOAL_RADIUS_CAP_M = 5.0
+
+
 class MissionGuide:
     """Leg-by-leg guidance through ``points`` (N, 3) local metres; ``radii`` (N,) the acceptance
     radius of each point."""
@@ -83,7 +94,10 @@ class MissionGuide:
             ux, uy = (b[0] - a[0]) / length, (b[1] - a[1]) / length
             rx, ry = st.x - a[0], st.y - a[1]
             along = rx * ux + ry * uy
-            reached = math.hypot(st.x - b[0], st.y - b[1]) <= self.radii[self.leg + 1]
+            radius = self.radii[self.leg + 1]
+            if self.leg + 1 == last:  # the plan's end: at most GOAL_RADIUS_CAP_M short of it
+                radius = min(radius, GOAL_RADIUS_CAP_M)
+            reached = math.hypot(st.x - b[0], st.y - b[1]) <= radius
             if not (reached or along >= length):
                 break
             if self.leg + 1 == last:
@@ -128,11 +142,14 @@ def mission_route(items, plan, origin) -> tuple[np.ndarray, np.ndarray, dict]:
     points = np.column_stack([x, y, alt - origin.alt])
     keep = np.r_[True, np.hypot(*np.diff(points[:, :2], axis=0).T) > 0.5]  # a loiter at the goal
     radii = np.asarray(radii)[keep]
+    turns = radii[1:-1]  # where a turn follows: the goal's radius makes no corner
     about = {
         "flown": "the mission file's items, leg by leg",
         "waypoints": int(keep.sum()) - 1,
         "acceptance_radius_m": float(radii[1:].max()),  # of the points flown to
         "acceptance_radius_min_m": float(radii[1:].min()),
+        "acceptance_radius_turns_m": float(turns.max()) if len(turns) else 0.0,
+        "goal_reached_within_m": float(min(radii[-1], GOAL_RADIUS_CAP_M)),
         "end_action": end,
         "end_action_flown": False,
     }

@@ -72,9 +72,10 @@ def tracking_tolerance(profile: dict, acceptance_radius_m: float = 0.0) -> dict[
     Cross-track: the larger of ``CROSS_RADIUS_FRACTION`` of the aircraft's least turn radius
     (an aircraft that turns wide strays wide while it rolls in) and ``CROSS_WINGSPANS``
     wingspans; altitude: the larger of ``ALTITUDE_RADIUS_FRACTION`` of the radius and
-    ``ALTITUDE_WINGSPANS`` wingspans.  A mission flown waypoint by waypoint adds the acceptance
-    radius to the cross-track tolerance: the autopilot turns for the next leg that far before
-    the waypoint.  c172x: 43.8 m and 21.9 m; aerosonde: 11.6 m and 5.8 m.
+    ``ALTITUDE_WINGSPANS`` wingspans.  A mission flown waypoint by waypoint adds an acceptance
+    radius to the cross-track tolerance (the largest of a waypoint where a turn follows, not the
+    goal's: :mod:`validator.mission`): the autopilot turns for the next leg that far before the
+    waypoint.  c172x: 43.8 m and 21.9 m; aerosonde: 11.6 m and 5.8 m.
     """
     radius = limits_at(profile, 0.0)["min_turn_radius_m"]
     span = profile["wingspan_m"]

@@ -187,3 +187,24 @@ def test_validate_mission_on_the_command_line(valley_plan, tmp_path, capsys):
     assert main([*argv[:-1], str(broken), "--origin", ORIGIN_TEXT]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "broken.waypoints" in err
+
+
+def test_a_large_goal_radius_does_not_end_the_flight_short_of_the_goal():
+    """With --acceptance-radius 300 (written as 255) the mission used to be done 300 m short of
+    the goal and still count as at it; now the goal is reached within 5 m or at its line, and
+    the goal's radius no longer widens the cross-track tolerance."""
+    plan = sharp_corner_plan()
+    items = build_mission(plan, ORIGIN, aircraft="aerosonde", acceptance_radius_m=300.0).items
+    report = validate_plan(plan, "aerosonde", origin=ORIGIN, mission=items)
+    assert report["end"] == "goal"
+    mission = report["mission"]
+    assert mission["acceptance_radius_m"] == 255.0 and mission["goal_reached_within_m"] == 5.0
+    track = np.array(report["track"], dtype=float)
+    goal = spline_points_m(plan, 1.0)[-1]
+    last = track[-1, 1:3]
+    # on the goal's square line (the last leg runs north) or within 5 m of it
+    assert last[1] >= goal[1] - 5.0 - 1.0, last
+    spline_tol = validate_plan(plan, "aerosonde", origin=ORIGIN)["tolerance"]["cross_track_m"]
+    turns = mission["acceptance_radius_turns_m"]
+    assert turns < 255.0
+    assert report["tolerance"]["cross_track_m"] == pytest.approx(spline_tol + turns, abs=0.01)
