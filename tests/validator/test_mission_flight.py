@@ -25,8 +25,8 @@ ORIGIN_TEXT = "46.5,7.9,600"
 
 @pytest.fixture(scope="module")
 def valley_plan():
-    # the default plan (seeded routes; since 5b7cf4f it keeps about 64 m off the no-fly zone:
-    # the earlier one, 1.44 m off, is flown from data/ below)
+    # the default plan (seeded routes; at 15ddd7e its samples pass 1.08 m outside the no-fly
+    # zone; the plan of 412ca68, 1.44 m off, is flown from data/ below)
     scenario = with_aircraft_limits(load_scenario("valley"), "aerosonde")
     plan = make_plan(scenario, seed=1, max_fe=6000)
     assert plan["feasible"] and plan["init"] == "routes"
