@@ -36,8 +36,11 @@ import numpy as np
 
 HERE = Path(__file__).parent
 SUITE = HERE / "suite"
-BEST = SUITE / "best_known.json"
-HOLDOUT_BEST = SUITE / "holdout_best_known.json"
+# scenario folder and best-known table of each set
+SETS = {
+    "suite": ("scenarios", SUITE / "best_known.json"),
+    "holdout": ("holdout", SUITE / "holdout_best_known.json"),
+}
 ALGORITHMS = ("gbso-cr", "gbso", "ga", "de", "shade")
 
 
@@ -78,13 +81,12 @@ def run(name, algorithm, init, seed, max_fe, copies, cells, folder, route, seede
     }
 
 
-def load_best(names: list[str]) -> dict:
+def load_best(names: list[str], folder: str, best_file: Path) -> dict:
     """The stored table, each entry checked by evaluating its vector again."""
     from uavplan.planner.problem import PathProblem
     from uavplan.planner.scenario import Scenario
 
-    table = json.loads(BEST.read_text()) if BEST.exists() else {}
-    folder = "holdout" if BEST == HOLDOUT_BEST else "scenarios"
+    table = json.loads(best_file.read_text()) if best_file.exists() else {}
     for name in list(table):
         if name not in names:
             continue
@@ -115,9 +117,9 @@ def record_best(table: dict, rec: dict) -> bool:
     return changed
 
 
-def save_best(table: dict) -> None:
+def save_best(table: dict, best_file: Path) -> None:
     """Write the table, keeping any better entry another process wrote meanwhile."""
-    on_disk = json.loads(BEST.read_text()) if BEST.exists() else {}
+    on_disk = json.loads(best_file.read_text()) if best_file.exists() else {}
     for name, entry in on_disk.items():
         mine = table.get(name)
         if mine is None or entry["cost"] < mine["cost"]:
@@ -127,9 +129,9 @@ def save_best(table: dict) -> None:
             if spec not in specs or best["cost"] < specs[spec]["cost"]:
                 specs[spec] = best
         table[name]["by_spec"] = dict(sorted(specs.items()))
-    tmp = BEST.with_name(f".{BEST.name}.{os.getpid()}.tmp")
+    tmp = best_file.with_name(f".{best_file.name}.{os.getpid()}.tmp")
     tmp.write_text(json.dumps({k: table[k] for k in sorted(table)}, indent=1) + "\n")
-    os.replace(tmp, BEST)
+    os.replace(tmp, best_file)
 
 
 def spec_table(table: dict, names: list[str]) -> None:
@@ -230,9 +232,7 @@ def main(argv=None) -> int:
 
     copies = planning.SEED_COPIES if args.copies is None else args.copies
     cells = planning.ROUTE_OPTIONS.cells if args.cells is None else args.cells
-    global BEST
-    if args.holdout:
-        BEST = HOLDOUT_BEST
+    folder, best_file = SETS["holdout" if args.holdout else "suite"]
     names = scenario_names(args.holdout)
     route, seeded = _options(args.route), _options(args.seeded)
     race = (
@@ -251,14 +251,13 @@ def main(argv=None) -> int:
         specs = [(args.algorithm, args.init)]
     seeds = range(1, args.seeds + 1)
     # seed-major: an interrupted refresh has covered every scenario and spec alike
-    folder = "holdout" if args.holdout else "scenarios"
     jobs = [
         (n, a, i, s, fe, copies, cells, folder, route, seeded, race)
         for s in seeds
         for a, i in specs
         for n in names
     ]
-    table = load_best(names)
+    table = load_best(names, folder, best_file)
     if args.table:
         spec_table(table, [n for n in names if n in table])
         return 0
@@ -266,7 +265,7 @@ def main(argv=None) -> int:
         for rec in json.loads(Path(args.backfill).read_text()):
             if rec["name"] in names:
                 record_best(table, rec)
-        save_best(table)
+        save_best(table, best_file)
         return 0
     if args.report:
         records = json.loads(Path(args.report).read_text())
@@ -280,7 +279,7 @@ def main(argv=None) -> int:
             rec = fut.result()
             records.append(rec)
             if not args.no_record and record_best(table, rec):
-                save_best(table)
+                save_best(table, best_file)
             print(f"\r{k}/{len(jobs)} runs", end="", file=sys.stderr, flush=True)
     print(file=sys.stderr)
     if args.json:

@@ -22,11 +22,15 @@ sees every way around the obstacles at once.
 - **Diversity.**  After each corridor, the cost of the edges within a band of ``band`` of the
   longer side around it is doubled and the search runs again; a corridor whose mean distance
   to an earlier one is below ``duplicate`` of the longer side is dropped.
+- **Taut.**  Each corridor's cell path is pulled taut (:func:`pull_taut`): straight shortcuts
+  that cross no wall cell and cost no more under the same model replace zigzags of the grid's
+  16 directions, which next to a threat dip into it.
 - **Control points.**  Each corridor is fitted by least squares with the planner's own clamped
   B-spline (start and goal fixed), at the corridor's chord-length parameters.  Where the
-  fitted curve comes within ``clear`` of the longer side of a no-fly zone's edge, its target
-  points there are moved out by the shortfall and the fit is made again (up to ``repairs``
-  times), so that rounding a corner of the corridor does not cut into the zone.  The altitude of
+  fitted curve comes within ``clear`` of the longer side of a no-fly zone's edge, or goes
+  deeper into a threat circle than the corridor goes there, its target points there are moved
+  out by the shortfall and the fit is made again (up to ``repairs`` times), so that rounding a
+  corner of the corridor does not cut into the zone or the threat.  The altitude of
   each free control point is the highest terrain under the fitted curve over the span of that
   control point's basis function (so the curve, a convex combination, clears it) plus the
   clearance plus ``margin`` of the z range, then raised where needed so that no leg of the
