@@ -45,6 +45,7 @@ import math
 import time
 from dataclasses import dataclass, field
 
+import numba
 import numpy as np
 from scipy import ndimage
 from scipy.interpolate import BSpline
@@ -295,36 +296,56 @@ def pull_taut(line: np.ndarray, grid: Grid) -> np.ndarray:
     vertex, the furthest later vertex whose straight segment crosses no wall cell and costs
     (length times one plus the threat density, read every half cell) no more than the stretch
     of ``line`` it replaces.  The grid's 16 directions make a corridor zigzag where the best
-    path runs straight at another angle, and a zigzag next to a threat dips into it."""
-    ny, nx = grid.shape
-    step = grid.cell / 2
-
-    def cost(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Model cost of the straight segments a[k] -> b[k], and whether each is clear."""
-        length = np.hypot(*(b - a).T)
-        # every half cell along each segment (at least its midpoint); masked past its end
-        s = (np.arange(max(1, int(np.ceil(length.max() / step)))) + 0.5) * step
-        frac = s[None] / np.maximum(length[:, None], 1e-300)
-        frac[:, 0] = np.minimum(frac[:, 0], 0.5)
-        inside = frac <= 1.0
-        pts = a[:, None] + np.minimum(frac, 1.0)[..., None] * (b - a)[:, None]
-        i = np.clip(((pts[..., 0] - grid.x0) // grid.cell).astype(int), 0, nx - 1)
-        j = np.clip(((pts[..., 1] - grid.y0) // grid.cell).astype(int), 0, ny - 1)
-        walls = (grid.wall[j, i] & inside).any(1)
-        dens = np.where(inside, grid.density[j, i], 0.0).sum(1) / inside.sum(1)
-        return length * (1 + dens), ~walls
-
-    own, _ = cost(line[:-1], line[1:])
-    along = np.concatenate([[0.0], np.cumsum(own)])
-    keep, k = [0], 0
-    while k < len(line) - 1:
-        later = np.arange(k + 1, len(line))
-        c, clear = cost(np.broadcast_to(line[k], (len(later), 2)), line[later])
-        ok = clear & (c <= along[later] - along[k] + 1e-9 * along[-1])
-        ok[0] = True
-        k = int(later[np.flatnonzero(ok)[-1]])
-        keep.append(k)
+    path runs straight at another angle, and a zigzag next to a threat dip into it."""
+    line = np.ascontiguousarray(line, dtype=float)
+    keep = _taut_keep(line, grid.wall, grid.density, grid.x0, grid.y0, grid.cell)
     return line[keep]
+
+
+@numba.njit(cache=True)
+def _taut_keep(line, wall, density, x0, y0, cell):
+    n = line.shape[0]
+    along = np.zeros(n)
+    for k in range(n - 1):
+        along[k + 1] = along[k] + _segment_cost(line[k], line[k + 1], None, density, x0, y0, cell)
+    slack = 1e-9 * along[n - 1]
+    keep = [0]
+    k = 0
+    while k < n - 1:
+        nxt = k + 1  # the next vertex is always kept if nothing further is
+        for m in range(n - 1, k + 1, -1):  # the furthest that will do
+            c = _segment_cost(line[k], line[m], wall, density, x0, y0, cell)
+            if c <= along[m] - along[k] + slack:
+                nxt = m
+                break
+        keep.append(nxt)
+        k = nxt
+    return np.array(keep)
+
+
+@numba.njit(cache=True)
+def _segment_cost(a, b, wall, density, x0, y0, cell):
+    """Model cost of the straight segment a -> b read every half cell (at least at its
+    midpoint), or infinity if it crosses a cell of ``wall`` (None: walls not checked)."""
+    ny, nx = density.shape
+    step = cell / 2
+    dx, dy = b[0] - a[0], b[1] - a[1]
+    length = math.hypot(dx, dy)
+    total, count, m = 0.0, 0, 0
+    while True:
+        frac = (m + 0.5) * step / max(length, 1e-300)
+        if m == 0:
+            frac = min(frac, 0.5)
+        elif frac > 1.0:
+            break
+        i = min(max(int(math.floor((a[0] + frac * dx - x0) / cell)), 0), nx - 1)
+        j = min(max(int(math.floor((a[1] + frac * dy - y0) / cell)), 0), ny - 1)
+        if wall is not None and wall[j, i]:
+            return math.inf
+        total += density[j, i]
+        count += 1
+        m += 1
+    return length * (1 + total / count)
 
 
 def _with_ends(cells: np.ndarray, start, goal, axis) -> np.ndarray:
