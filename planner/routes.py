@@ -36,7 +36,11 @@ sees every way around the obstacles at once.
   clearance plus ``margin`` of the z range, then raised where needed so that no leg of the
   control polygon climbs or sinks steeper than ``slope`` of the climb limit.
 
-``scipy.sparse.csgraph.dijkstra`` does the search; everything else is numpy over whole arrays.
+The walls, the threat density and the edges are numba kernels (each zone and threat over its
+circle's bounding box only; the edges cell by cell, so already in CSR order), and so are the taut
+pull and the search: Dijkstra's algorithm on a 4-ary heap, stopped when the goal is settled,
+which breaks ties between equal distances as ``scipy.sparse.csgraph.dijkstra`` does (scipy 1.16
+on); the blocked report uses scipy's.  The rest is numpy over whole arrays.
 """
 
 from __future__ import annotations
@@ -132,13 +136,45 @@ def build_grid(scenario, options: RouteOptions = RouteOptions()) -> Grid:
 
 
 def _no_fly_walls(scenario, xy: np.ndarray, grow: float) -> np.ndarray:
+    """Cells whose centre lies inside a no-fly zone grown by ``grow``, except near start and
+    goal, which may lie just outside a zone: there the zone is not grown."""
     zones = np.array([[z.x, z.y, z.radius] for z in scenario.no_fly_zones]).reshape(-1, 3)
-    d = np.hypot(xy[..., None, 0] - zones[:, 0], xy[..., None, 1] - zones[:, 1])
-    # Grown zones, except near start and goal, which may lie just outside a zone.
     ends = np.array([[scenario.start.x, scenario.start.y], [scenario.goal.x, scenario.goal.y]])
-    near_end = np.hypot(*(xy[..., None, :] - ends).transpose(3, 0, 1, 2)).min(-1) < 3 * grow
-    radius = zones[:, 2] + np.where(near_end, 0.0, grow)[..., None]
-    return (d < radius).any(-1)
+    return _no_fly_kernel(np.ascontiguousarray(xy, dtype=float), zones, ends, float(grow))
+
+
+@numba.njit(cache=True)
+def _no_fly_kernel(xy, zones, ends, grow):
+    ny, nx = xy.shape[0], xy.shape[1]
+    xs, ys = xy[0, :, 0].copy(), xy[:, 0, 1].copy()
+    wall = np.zeros((ny, nx), np.bool_)
+    for z in range(zones.shape[0]):
+        zx, zy, radius = zones[z, 0], zones[z, 1], zones[z, 2]
+        j0, j1, i0, i1 = _box(xs, ys, zx, zy, abs(radius) + max(grow, 0.0))
+        for j in range(j0, j1):
+            for i in range(i0, i1):
+                if wall[j, i]:
+                    continue
+                x, y = xy[j, i, 0], xy[j, i, 1]
+                to_end = min(
+                    math.hypot(x - ends[0, 0], y - ends[0, 1]),
+                    math.hypot(x - ends[1, 0], y - ends[1, 1]),
+                )
+                reach = radius + (0.0 if to_end < 3 * grow else grow)
+                wall[j, i] = math.hypot(x - zx, y - zy) < reach
+    return wall
+
+
+@numba.njit(cache=True)
+def _box(xs, ys, x, y, r):
+    """The rows ``j0:j1`` and columns ``i0:i1`` of the cells whose centres (columns at ``xs``,
+    rows at ``ys``, both ascending) may lie within ``r`` of (x, y): one cell more each side,
+    so that rounding leaves none out."""
+    i0 = max(np.searchsorted(xs, x - r) - 1, 0)
+    i1 = min(np.searchsorted(xs, x + r, side="right") + 1, xs.size)
+    j0 = max(np.searchsorted(ys, y - r) - 1, 0)
+    j1 = min(np.searchsorted(ys, y + r, side="right") + 1, ys.size)
+    return j0, j1, i0, i1
 
 
 def _cell_max_terrain(scenario, grid: Grid, sub: int = 4) -> np.ndarray:
@@ -160,11 +196,53 @@ def _threat_density(scenario, xy: np.ndarray, reach: float) -> np.ndarray:
     ).reshape(-1, 4)
     s, g = scenario.start, scenario.goal
     leg = max(math.hypot(g.x - s.x, g.y - s.y), 1e-12) / (scenario.path.samples - 1)
-    d = np.hypot(xy[..., None, 0] - threats[:, 0], xy[..., None, 1] - threats[:, 1])
-    if getattr(scenario.path, "threat_distance", "segment") == "segment":
-        d = np.maximum(d - reach * leg, 0.0)  # nearest point of a leg through here
-    cost = threats[:, 3] * np.sqrt(np.maximum(threats[:, 2] ** 2 - d**2, 0.0))
-    return cost.sum(-1) / leg
+    segment = getattr(scenario.path, "threat_distance", "segment") == "segment"
+    shift = reach * leg if segment else 0.0  # nearest point of a leg through here
+    xy = np.ascontiguousarray(xy, dtype=float)
+    return _threat_sum(xy, threats, shift, segment) / leg
+
+
+def _threat_sum(xy: np.ndarray, threats: np.ndarray, shift: float, segment: bool) -> np.ndarray:
+    """The threats' costs ``w sqrt(R^2 - d^2)`` at the cell centres, summed over the threats in
+    the order numpy's pairwise sum adds them (more than 128: each half on its own, then the
+    two), so that the density is to the bit a numpy ``sum`` over a (cells, threats) array."""
+    n = len(threats)
+    if n > 128:
+        half = n // 2 - (n // 2) % 8
+        return _threat_sum(xy, threats[:half], shift, segment) + _threat_sum(
+            xy, threats[half:], shift, segment
+        )
+    return _threat_block(xy, np.ascontiguousarray(threats), shift, segment)
+
+
+@numba.njit(cache=True)
+def _threat_block(xy, threats, shift, segment):
+    """Up to 128 threats, each over the cells of its circle's bounding box only (a cell outside
+    adds an exact zero), in numpy's order: threat ``t`` adds into accumulator ``t % 8``, the 8
+    are added in pairs, then the last ``n % 8`` threats one at a time."""
+    ny, nx = xy.shape[0], xy.shape[1]
+    xs, ys = xy[0, :, 0].copy(), xy[:, 0, 1].copy()
+    n = threats.shape[0]
+    paired = n - n % 8
+    acc = np.zeros((8, ny, nx))
+    for t in range(paired):
+        _add_threat(acc[t % 8], xy, xs, ys, threats[t], shift, segment)
+    total = ((acc[0] + acc[1]) + (acc[2] + acc[3])) + ((acc[4] + acc[5]) + (acc[6] + acc[7]))
+    for t in range(paired, n):
+        _add_threat(total, xy, xs, ys, threats[t], shift, segment)
+    return total
+
+
+@numba.njit(cache=True)
+def _add_threat(out, xy, xs, ys, threat, shift, segment):
+    tx, ty, radius, weight = threat[0], threat[1], threat[2], threat[3]
+    j0, j1, i0, i1 = _box(xs, ys, tx, ty, abs(radius) + max(shift, 0.0))
+    for j in range(j0, j1):
+        for i in range(i0, i1):
+            d = math.hypot(xy[j, i, 0] - tx, xy[j, i, 1] - ty)
+            if segment:
+                d = max(d - shift, 0.0)
+            out[j, i] += weight * math.sqrt(max(radius * radius - d * d, 0.0))
 
 
 # -- the graph -------------------------------------------------------------------------------------
@@ -187,44 +265,152 @@ class Graph:
         return np.searchsorted(self.src * self.n + self.dst, nodes[:-1] * self.n + nodes[1:])
 
 
-def _shifted(a: np.ndarray, dj: int, di: int, rows: slice, cols: slice) -> np.ndarray:
-    """``a[j + dj, i + di]`` for the cells (j, i) in ``rows`` x ``cols``."""
-    return a[rows.start + dj : rows.stop + dj, cols.start + di : cols.stop + di]
-
-
 def build_graph(grid: Grid, axis: np.ndarray) -> Graph:
     """Forward edges (``offset . axis >= 0``) between open cells, weighted by length and threat."""
     ny, nx = grid.shape
-    open_ = ~grid.wall
-    cell_id = np.arange(ny * nx).reshape(ny, nx)
-    src, dst, weight = [], [], []
-    for di, dj in OFFSETS[OFFSETS @ axis >= -1e-9]:
-        rows = slice(max(0, -dj), ny - max(0, dj))
-        cols = slice(max(0, -di), nx - max(0, di))
-        if rows.start >= rows.stop or cols.start >= cols.stop:
-            continue
-        steps = [(0, 0), (dj, di)] + [(round(t * dj), round(t * di)) for t in PROBES]
-        ok = np.logical_and.reduce([_shifted(open_, *p, rows, cols) for p in steps])
-        density = sum(_shifted(grid.density, *p, rows, cols) for p in steps) / len(steps)
-        length = math.hypot(di, dj) * grid.cell
-        src.append(cell_id[rows, cols][ok])
-        dst.append(_shifted(cell_id, dj, di, rows, cols)[ok])
-        weight.append(length * (1 + density[ok]))
-    src, dst, weight = np.concatenate(src), np.concatenate(dst), np.concatenate(weight)
-    order = np.argsort(src * (ny * nx) + dst)
-    src, dst, weight = src[order], dst[order], weight[order]
-    indptr = np.searchsorted(src, np.arange(ny * nx + 1))
+    offsets = OFFSETS[OFFSETS @ axis >= -1e-9]
+    # each cell's edges in CSR order: by target, whose id is the source's plus dj nx + di
+    offsets = offsets[np.argsort(offsets[:, 1] * nx + offsets[:, 0], kind="stable")]
+    steps = np.array(  # (edge kind, end cells and probes, (dj, di))
+        [
+            [(0, 0), (dj, di)] + [(round(t * dj), round(t * di)) for t in PROBES]
+            for di, dj in offsets
+        ]
+    ).reshape(-1, 2 + len(PROBES), 2)
+    lengths = np.array([math.hypot(di, dj) * grid.cell for di, dj in offsets])
+    src, dst, weight, indptr = _graph_edges(
+        np.ascontiguousarray(~grid.wall), np.ascontiguousarray(grid.density, float), steps, lengths
+    )
     return Graph(src, dst, weight, indptr, ny * nx)
 
 
+@numba.njit(cache=True)
+def _graph_edges(open_, density, steps, lengths):
+    """The edges of each cell in turn (so in CSR order, ``steps`` being sorted by target): an
+    edge is open when its end cells and probe cells are; its weight is its length times one
+    plus the mean density over them."""
+    ny, nx = open_.shape
+    kinds, probes = steps.shape[0], steps.shape[1]
+    src = np.empty(ny * nx * kinds, np.int64)
+    dst = np.empty(ny * nx * kinds, np.int64)
+    weight = np.empty(ny * nx * kinds)
+    indptr = np.zeros(ny * nx + 1, np.int64)
+    m = 0
+    for j in range(ny):
+        for i in range(nx):
+            for k in range(kinds):
+                tj, ti = j + steps[k, 1, 0], i + steps[k, 1, 1]
+                if tj < 0 or tj >= ny or ti < 0 or ti >= nx:
+                    continue
+                ok = True
+                total = 0.0
+                for p in range(probes):
+                    pj, pi = j + steps[k, p, 0], i + steps[k, p, 1]
+                    ok = ok and open_[pj, pi]
+                    total += density[pj, pi]
+                if ok:
+                    src[m] = j * nx + i
+                    dst[m] = tj * nx + ti
+                    weight[m] = lengths[k] * (1 + total / probes)
+                    m += 1
+            indptr[j * nx + i + 1] = m
+    return src[:m].copy(), dst[:m].copy(), weight[:m].copy(), indptr
+
+
 def _shortest(graph: Graph, weight: np.ndarray, s: int, g: int) -> tuple[list[int], float]:
-    dist, pred = dijkstra(graph.matrix(weight), indices=s, return_predecessors=True)
-    if not np.isfinite(dist[g]):
+    dist, nodes = _dijkstra(graph.indptr, graph.dst, np.ascontiguousarray(weight, float), s, g)
+    if not np.isfinite(dist):
         return [], math.inf
-    nodes = [g]
-    while nodes[-1] != s:  # along the one path found, not over the grid
-        nodes.append(pred[nodes[-1]])
-    return nodes[::-1], float(dist[g])
+    return nodes.tolist(), float(dist)
+
+
+@numba.njit(cache=True)
+def _dijkstra(indptr, dst, weight, s, g):
+    """Dijkstra's search from ``s``, stopped when ``g`` is settled: the distance to ``g`` and
+    the cells of the path (none if ``g`` is not reached).  The heap (4-ary, with decrease-key)
+    settles the cell of least distance and, of equal distances, the higher cell first, and a
+    cell's predecessor changes only on a strictly shorter distance, as in
+    ``scipy.sparse.csgraph.dijkstra`` (scipy 1.16 on): ties resolve to the same path."""
+    n = indptr.size - 1
+    dist = np.full(n, np.inf)
+    pred = np.full(n, -1, np.int64)
+    key = np.empty(n)  # the heap: distances and cells
+    cell = np.empty(n, np.int64)
+    slot = np.full(n, -1, np.int64)  # each cell's place in the heap, -1 when not in it
+    dist[s] = 0.0
+    key[0], cell[0], slot[s] = 0.0, s, 0
+    size = 1
+    while size:
+        d, v = key[0], cell[0]
+        slot[v] = -1
+        size -= 1
+        if size:
+            _sift_down(key, cell, slot, size, key[size], cell[size])
+        if v == g:
+            break
+        for k in range(indptr[v], indptr[v + 1]):
+            u = dst[k]
+            du = d + weight[k]
+            if dist[u] > du:  # never true of a settled cell: the distances settled only grow
+                dist[u] = du
+                pred[u] = v
+                if slot[u] < 0:
+                    slot[u] = size
+                    size += 1
+                _sift_up(key, cell, slot, slot[u], du, u)
+    if not dist[g] < np.inf:
+        return np.inf, np.empty(0, np.int64)
+    count, v = 1, g
+    while v != s:
+        v = pred[v]
+        count += 1
+    nodes = np.empty(count, np.int64)
+    v = g
+    for k in range(count - 1, -1, -1):
+        nodes[k] = v
+        v = pred[v]
+    return dist[g], nodes
+
+
+@numba.njit(cache=True, inline="always")
+def _before(d1, v1, d2, v2):
+    return d1 < d2 or (d1 == d2 and v1 > v2)
+
+
+@numba.njit(cache=True)
+def _sift_up(key, cell, slot, k, d, v):
+    """Put (d, v) at place ``k`` of the heap and move it up to where it belongs."""
+    while k > 0:
+        parent = (k - 1) // 4
+        if not _before(d, v, key[parent], cell[parent]):
+            break
+        key[k], cell[k] = key[parent], cell[parent]
+        slot[cell[k]] = k
+        k = parent
+    key[k], cell[k] = d, v
+    slot[v] = k
+
+
+@numba.njit(cache=True)
+def _sift_down(key, cell, slot, size, d, v):
+    """Put (d, v) at the root of the heap of ``size`` entries and move it down to where it
+    belongs."""
+    k = 0
+    while True:
+        first = 4 * k + 1
+        if first >= size:
+            break
+        child = first
+        for c in range(first + 1, min(first + 4, size)):
+            if _before(key[c], cell[c], key[child], cell[child]):
+                child = c
+        if not _before(key[child], cell[child], d, v):
+            break
+        key[k], cell[k] = key[child], cell[child]
+        slot[cell[k]] = k
+        k = child
+    key[k], cell[k] = d, v
+    slot[v] = k
 
 
 # -- the stage -------------------------------------------------------------------------------------
