@@ -90,24 +90,19 @@ class PathProblem:
 
     def _ctrl_by_index(self, X: np.ndarray) -> np.ndarray:
         """Control points laid out (n_ctrl, P, 3), the layout one matrix product decodes."""
-        X = np.atleast_2d(np.asarray(X, dtype=float))
-        free = X.reshape(len(X), self.n_free, 3)
-        order = self._order(free)
+        X = np.ascontiguousarray(np.atleast_2d(X), dtype=float)
         ctrl = np.empty((self.n_free + 2, len(X), 3))
         ctrl[0] = self.start
         ctrl[-1] = self.goal
-        ctrl[1:-1] = free[np.arange(len(X))[:, None], order].transpose(1, 0, 2)
+        _sort_free(X.reshape(len(X), self.n_free, 3), self._axis, ctrl[1:-1].transpose(1, 0, 2))
         return ctrl
-
-    def _order(self, free: np.ndarray) -> np.ndarray:
-        """(P, n_free) indices sorting each individual's free points along the start-goal axis."""
-        return np.argsort(free[:, :, :2] @ self._axis, axis=1, kind="stable")
 
     def canonical(self, X: np.ndarray) -> np.ndarray:
         """``X`` with each individual's free points stored in decoding order (same costs)."""
-        X = np.atleast_2d(np.asarray(X, dtype=float))
-        free = X.reshape(len(X), self.n_free, 3)
-        return free[np.arange(len(X))[:, None], self._order(free)].reshape(X.shape)
+        X = np.ascontiguousarray(np.atleast_2d(X), dtype=float)
+        out = np.empty_like(X)
+        _sort_free(X.reshape(len(X), self.n_free, 3), self._axis, out.reshape(len(X), -1, 3))
+        return out
 
     def _decoded(self, X: np.ndarray) -> np.ndarray:
         """(3 * samples, P, 3): positions, then r', then r'' at the samples, from one product."""
@@ -168,6 +163,27 @@ class PathProblem:
         """Length of the polyline ``path`` (samples, 3) flown inside radar and inside artillery
         circles (the union of each kind), computed exactly on the segments."""
         return {k: inside_length(path, c[:, :3]) for k, c in self.threat_circles.items()}
+
+
+@numba.njit(cache=True)
+def _sort_free(free, axis, out):
+    """``out[p]``: the free points ``free[p]`` (n_free, 3) in order along ``axis`` (a stable
+    insertion sort of their projections: a handful of points each)."""
+    P, n = free.shape[0], free.shape[1]
+    key = np.empty(n)
+    idx = np.empty(n, np.int64)
+    for p in range(P):
+        for k in range(n):
+            v = free[p, k, 0] * axis[0] + free[p, k, 1] * axis[1]
+            m = k
+            while m > 0 and key[m - 1] > v:
+                key[m], idx[m] = key[m - 1], idx[m - 1]
+                m -= 1
+            key[m], idx[m] = v, k
+        for k in range(n):
+            out[p, k, 0] = free[p, idx[k], 0]
+            out[p, k, 1] = free[p, idx[k], 1]
+            out[p, k, 2] = free[p, idx[k], 2]
 
 
 @numba.njit(cache=True)
