@@ -38,8 +38,8 @@ HERE = Path(__file__).parent
 SUITE = HERE / "suite"
 # scenario folder and best-known table of each set
 SETS = {
-    "suite": ("scenarios", SUITE / "best_known.json"),
-    "holdout": ("holdout", SUITE / "holdout_best_known.json"),
+    "suite": (SUITE / "scenarios", SUITE / "best_known.json"),
+    "holdout": (SUITE / "holdout", SUITE / "holdout_best_known.json"),
 }
 ALGORITHMS = ("gbso-cr", "gbso", "ga", "de", "shade")
 
@@ -57,7 +57,7 @@ def run(name, algorithm, init, seed, max_fe, copies, cells, folder, route, seede
     from uavplan.planner.problem import PathProblem
     from uavplan.planner.scenario import Scenario
 
-    scenario = Scenario.model_validate_json((SUITE / folder / f"{name}.json").read_text())
+    scenario = Scenario.model_validate_json((Path(folder) / f"{name}.json").read_text())
     problem = PathProblem(scenario)
     problem.evaluate(problem.sample(1, np.random.default_rng(0)))  # JIT warm-up
     planning.SEED_COPIES = copies
@@ -90,7 +90,7 @@ def load_best(names: list[str], folder: str, best_file: Path) -> dict:
     for name in list(table):
         if name not in names:
             continue
-        scenario = Scenario.model_validate_json((SUITE / folder / f"{name}.json").read_text())
+        scenario = Scenario.model_validate_json((Path(folder) / f"{name}.json").read_text())
         f, v = PathProblem(scenario).evaluate(np.array(table[name]["x"])[None])
         if v[0] != 0 or abs(f[0] - table[name]["cost"]) > 1e-6 * abs(table[name]["cost"]):
             print(f"stale best-known entry dropped: {name} ({table[name]['cost']} -> {f[0]})")
@@ -217,6 +217,13 @@ def main(argv=None) -> int:
         help="the holdout set (suite/holdout, its own holdout_best_known.json): for checking "
         "that a choice made on the suite carries over, never for making one",
     )
+    ap.add_argument(
+        "--dir",
+        type=Path,
+        help="another set: every DIR/*.json, with its best-known table in DIR/best_known.json "
+        "(e.g. a fresh one from generate.py --offset 200 --out DIR; refresh it with "
+        "--best-known first)",
+    )
     ap.add_argument("--json", help="also write every run's record here")
     ap.add_argument("--no-record", action="store_true", help="leave the best-known table alone")
     ap.add_argument("--report", metavar="JSON", help="only print the figures of stored --json runs")
@@ -232,8 +239,13 @@ def main(argv=None) -> int:
 
     copies = planning.SEED_COPIES if args.copies is None else args.copies
     cells = planning.ROUTE_OPTIONS.cells if args.cells is None else args.cells
-    folder, best_file = SETS["holdout" if args.holdout else "suite"]
-    names = scenario_names(args.holdout)
+    if args.dir:  # a set of one's own: its scenarios and its own best-known table there
+        folder, best_file = args.dir, args.dir / "best_known.json"
+        names = sorted(p.stem for p in folder.glob("*.json") if p != best_file)
+    else:
+        folder, best_file = SETS["holdout" if args.holdout else "suite"]
+        names = scenario_names(args.holdout)
+    folder = str(folder)
     route, seeded = _options(args.route), _options(args.seeded)
     race = (
         planning.RACE_TIE if args.race_tie is None else args.race_tie,

@@ -4,7 +4,8 @@
 so the suite is fixed data) and checks every scenario: valid under the Scenario model, and
 connected -- a 4-connected flood fill over the route stage's grid (no-fly zones and terrain above
 the ceiling as walls) reaches the goal's cell from the start's.  ``--check`` only verifies that
-the committed files are what the generator makes.
+the committed files are what the generator makes.  ``--offset 200 --out DIR`` draws a fresh set
+of the same kinds from seeds 201, 202, ... into DIR, for ``suite_quality.py --dir DIR``.
 
 The kinds (``KINDS``), each drawn afresh from its own seed:
 
@@ -364,11 +365,23 @@ def main(argv=None) -> int:
         action="store_true",
         help=f"the holdout set (seeds + {HOLDOUT_OFFSET}) in {HOLDOUT.name}/ instead",
     )
+    ap.add_argument(
+        "--offset",
+        type=int,
+        help="a fresh set: seeds + OFFSET, written to --out (for a check on scenarios that no "
+        "choice has seen; 0 and 100 are the suite and the holdout)",
+    )
+    ap.add_argument("--out", type=Path, help="folder of the --offset set")
     args = ap.parse_args(argv)
-    out = HOLDOUT if args.holdout else OUT
-    out.mkdir(exist_ok=True)
+    if (args.offset is None) != (args.out is None):
+        ap.error("--offset and --out go together")
+    if args.offset is not None:
+        out, offset = args.out, args.offset
+    else:
+        out, offset = (HOLDOUT, HOLDOUT_OFFSET) if args.holdout else (OUT, 0)
+    out.mkdir(parents=True, exist_ok=True)
     bad = 0
-    for kind, seed in suite(HOLDOUT_OFFSET if args.holdout else 0):
+    for kind, seed in suite(offset):
         doc = scenario_doc(kind, seed)
         scenario = Scenario.model_validate(doc)  # valid, or this raises naming the field
         ok = connected(scenario)
