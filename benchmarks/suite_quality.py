@@ -4,6 +4,8 @@
     python benchmarks/suite_quality.py --init random       # the paper's random initialisation
     python benchmarks/suite_quality.py --best-known --seeds 3   # refresh the table: every
                                                     # algorithm (--specs), 10x the budget
+    python benchmarks/suite_quality.py --dir DIR    # another set (generate.py --offset N --out
+                                                    # DIR), its table in DIR/best_known.json
 
 Prints, per scenario, the mean, median and worst gap ``(cost - best) / best`` over the seeds and
 how many runs are feasible, then the suite's figures: the median scenario's mean gap, the worst
