@@ -168,13 +168,22 @@ def _no_fly_kernel(xy, zones, ends, grow):
 @numba.njit(cache=True)
 def _box(xs, ys, x, y, r):
     """The rows ``j0:j1`` and columns ``i0:i1`` of the cells whose centres (columns at ``xs``,
-    rows at ``ys``, both ascending) may lie within ``r`` of (x, y): one cell more each side,
-    so that rounding leaves none out."""
-    i0 = max(np.searchsorted(xs, x - r) - 1, 0)
-    i1 = min(np.searchsorted(xs, x + r, side="right") + 1, xs.size)
-    j0 = max(np.searchsorted(ys, y - r) - 1, 0)
-    j1 = min(np.searchsorted(ys, y + r, side="right") + 1, ys.size)
+    rows at ``ys``, both evenly spaced and ascending) may lie within ``r`` of (x, y), with a
+    cell or two more each side, so that rounding leaves none out (a cell outside adds nothing)."""
+    i0, i1 = _span(xs, x, r)
+    j0, j1 = _span(ys, y, r)
     return j0, j1, i0, i1
+
+
+@numba.njit(cache=True, inline="always")
+def _span(centres, c, r):
+    n = centres.size
+    if n < 2:
+        return 0, n
+    step = centres[1] - centres[0]
+    lo = int(math.floor((c - r - centres[0]) / step)) - 1
+    hi = int(math.ceil((c + r - centres[0]) / step)) + 2
+    return min(max(lo, 0), n), min(max(hi, 0), n)
 
 
 def _cell_max_terrain(scenario, grid: Grid, sub: int = 4) -> np.ndarray:
