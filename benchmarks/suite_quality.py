@@ -179,6 +179,24 @@ def report(records: list[dict], table: dict, names: list[str]) -> None:
     )
 
 
+def _scenarios_in(folder: Path, best_file: Path) -> list[str]:
+    """The names of the scenario files in ``folder`` (other JSON files, e.g. run records, are
+    left out with a note)."""
+    from pydantic import ValidationError
+    from uavplan.planner.scenario import Scenario
+
+    names = []
+    for path in sorted(folder.glob("*.json")):
+        if path == best_file:
+            continue
+        try:
+            Scenario.model_validate_json(path.read_text())
+            names.append(path.stem)
+        except ValidationError:
+            print(f"not a scenario, left out: {path}", file=sys.stderr)
+    return names
+
+
 def _options(text: str) -> dict:
     """``a=1,b=0.5`` -> {"a": 1, "b": 0.5} (numbers; 0/1 also serve as booleans)."""
     pairs = [kv.split("=") for kv in text.split(",") if kv]
@@ -243,7 +261,9 @@ def main(argv=None) -> int:
     cells = planning.ROUTE_OPTIONS.cells if args.cells is None else args.cells
     if args.dir:  # a set of one's own: its scenarios and its own best-known table there
         folder, best_file = args.dir, args.dir / "best_known.json"
-        names = sorted(p.stem for p in folder.glob("*.json") if p != best_file)
+        if not best_file.exists() and not args.best_known:
+            ap.error(f"--dir: no {best_file}; make it first with --best-known")
+        names = _scenarios_in(folder, best_file)
     else:
         folder, best_file = SETS["holdout" if args.holdout else "suite"]
         names = scenario_names(args.holdout)

@@ -101,7 +101,8 @@ class PathProblem:
         """``X`` with each individual's free points stored in decoding order (same costs)."""
         X = np.ascontiguousarray(np.atleast_2d(X), dtype=float)
         out = np.empty_like(X)
-        _sort_free(X.reshape(len(X), self.n_free, 3), self._axis, out.reshape(len(X), -1, 3))
+        shape = (len(X), self.n_free, 3)
+        _sort_free(X.reshape(shape), self._axis, out.reshape(shape))
         return out
 
     def _decoded(self, X: np.ndarray) -> np.ndarray:
@@ -168,7 +169,10 @@ class PathProblem:
 @numba.njit(cache=True)
 def _sort_free(free, axis, out):
     """``out[p]``: the free points ``free[p]`` (n_free, 3) in order along ``axis`` (a stable
-    insertion sort of their projections: a handful of points each)."""
+    insertion sort of their projections ``x a0 + y a1``: a handful of points each).  Two points
+    side by side across the route may have projections an ulp apart; they are ordered by the
+    projections as computed here (the BLAS product used before could round them the other way,
+    and depended on the BLAS build)."""
     P, n = free.shape[0], free.shape[1]
     key = np.empty(n)
     idx = np.empty(n, np.int64)

@@ -533,8 +533,9 @@ def _segment_cost(a, b, wall, density, x0, y0, cell):
             frac = min(frac, 0.5)
         elif frac > 1.0:
             break
-        i = min(max(int(math.floor((a[0] + frac * dx - x0) / cell)), 0), nx - 1)
-        j = min(max(int(math.floor((a[1] + frac * dy - y0) / cell)), 0), ny - 1)
+        # floor division, as Grid.index: on a cell boundary floor(p / cell) can be one more
+        i = min(max(int((a[0] + frac * dx - x0) // cell), 0), nx - 1)
+        j = min(max(int((a[1] + frac * dy - y0) // cell), 0), ny - 1)
         if wall is not None and wall[j, i]:
             return math.inf
         total += density[j, i]
