@@ -197,6 +197,7 @@ def test_canonical_keeps_costs_and_stores_route_order():
     assert np.all(np.diff(along, axis=1) >= 0)
     S = p.sample(5, rng)
     np.testing.assert_array_equal(p.canonical(S), S)
+    assert p.canonical(X[:0]).shape == (0, p.dim) and p.sample(0, rng).shape == (0, p.dim)
 
 
 def test_initial_population_is_above_terrain_and_in_bounds():

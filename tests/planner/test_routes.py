@@ -10,6 +10,7 @@ import pytest
 from uavplan.planner.planning import RACE_FE, make_plan
 from uavplan.planner.problem import TERMS, PathProblem
 from uavplan.planner.routes import (
+    Grid,
     RouteOptions,
     build_grid,
     find_corridors,
@@ -167,6 +168,20 @@ def test_pulled_taut_a_zigzag_in_the_open_is_one_straight_leg_and_a_wall_is_neve
         t = np.linspace(0, 1, 400)[:, None]
         for x, y in a + t * (b - a):
             assert not grid.wall[grid.index(x, y)]
+
+
+def test_the_taut_pull_reads_a_point_on_a_cell_boundary_in_the_cell_grid_index_gives():
+    # 0.5 lies on the boundary of columns 99 and 100 of a 0.005 grid, and 0.5 // 0.005 is 99
+    # while floor(0.5 / 0.005) is 100: only column 99 is costly, so the straight shortcut at
+    # x = 0.5 costs more than the bend through the free column and must not be taken
+    n = 200
+    density = np.zeros((n, n))
+    density[:, 99] = 1.0
+    walls = np.zeros((n, n), bool)
+    grid = Grid(0.0, 0.0, 1.0 / n, (n, n), walls, walls.copy(), density)
+    assert grid.index(0.5, 0.1)[1] == 99
+    line = np.array([[0.5, 0.1], [0.5025, 0.5025], [0.5, 0.9]])
+    assert np.array_equal(pull_taut(line, grid), line)
 
 
 def test_the_fit_keeps_the_seed_out_of_the_zone_the_corridor_rounds():
