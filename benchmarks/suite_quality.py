@@ -198,9 +198,14 @@ def _scenarios_in(folder: Path, best_file: Path) -> list[str]:
 
 
 def _options(text: str) -> dict:
-    """``a=1,b=0.5`` -> {"a": 1, "b": 0.5} (numbers; 0/1 also serve as booleans)."""
+    """``a=1,b=0.5,c=1:2`` -> {"a": 1, "b": 0.5, "c": (1.0, 2.0)} (numbers, and tuples of
+    numbers joined by ``:``; 0/1 also serve as booleans)."""
     pairs = [kv.split("=") for kv in text.split(",") if kv]
-    return {k: float(v) if "." in v or "e" in v else int(v) for k, v in pairs}
+    return {k: _number(v) if ":" not in v else tuple(map(float, v.split(":"))) for k, v in pairs}
+
+
+def _number(v: str):
+    return float(v) if "." in v or "e" in v else int(v)
 
 
 def main(argv=None) -> int:

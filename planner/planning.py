@@ -9,7 +9,7 @@ from uavplan.planner.errors import UserError
 from uavplan.planner.flown import flown_check
 from uavplan.planner.optimizers import minimize
 from uavplan.planner.problem import CONSTRAINT_TERMS, COST_TERMS, TERMS, PathProblem
-from uavplan.planner.routes import RouteOptions, seed_copies, seed_run
+from uavplan.planner.routes import RouteOptions, corridor_population, seed_run
 from uavplan.planner.scenario import Scenario
 from uavplan.planner.violations import find_violations
 
@@ -87,13 +87,14 @@ def _race(problem, seed, max_fe, seeding) -> None:
     """Settle a near tie between corridors with short runs: every corridor whose seed costs
     within ``RACE_TIE`` of the cheapest gets a GBSO-CR run of ``RACE_FE`` FEs from its seed
     (``SEEDED_OPTIONS``), and the corridor of the best run (least violation, then cost) wins.
-    The main run starts from the winner's fitted seed, not from its race, and the racer is
+    The main run starts from the winner's fitted seeds, not from its race, and the racer is
     always GBSO-CR, so that the stage hands every algorithm the same seeds (the seeded Table 5
     stays fair).  Updates ``seeding`` in place: ``x0``, ``chosen``, ``evaluations`` (the races
     count in the budget), ``runtime_s`` and ``raced``.
 
     Seeds a few per cent apart are no guide to where their corridors lead: on the shipped
-    scenario the two cheapest seeds cost 1128.0 and 1131.6, and refine to 1116 and 1025."""
+    scenario the two cheapest seeds fitted by plain arc length (warp 1 only) cost 1128.0 and
+    1131.6, and refine to 1116 and 1025."""
     costs = seeding.seed_costs
     if costs is None:
         return
@@ -102,21 +103,20 @@ def _race(problem, seed, max_fe, seeding) -> None:
     if len(contenders) < 2 or len(contenders) * RACE_FE > (max_fe - seeding.evaluations) // 2:
         return
     t0 = time.perf_counter()
-    seeds = seeding.stage.seeds
     runs = [
         minimize(
             problem,
             "gbso-cr",
             seed=seed,
             max_fe=RACE_FE,
-            x0=seed_copies(problem, seeds[k], seed, SEED_COPIES),
+            x0=corridor_population(problem, seeding.stage, k, seed, SEED_COPIES),
             **SEEDED_OPTIONS["gbso-cr"],
         )
         for k in contenders
     ]
     win = min(range(len(runs)), key=lambda i: (runs[i].violation, runs[i].cost))
     seeding.chosen = int(contenders[win])
-    seeding.x0 = seed_copies(problem, seeds[seeding.chosen], seed, SEED_COPIES)
+    seeding.x0 = corridor_population(problem, seeding.stage, seeding.chosen, seed, SEED_COPIES)
     seeding.evaluations += sum(r.evaluations for r in runs)
     seeding.runtime_s += time.perf_counter() - t0
     seeding.raced = [

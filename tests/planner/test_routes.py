@@ -3,7 +3,6 @@
 import json
 import subprocess
 import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -12,16 +11,18 @@ from uavplan.planner.problem import TERMS, PathProblem
 from uavplan.planner.routes import (
     Grid,
     RouteOptions,
+    _warped_targets,
     build_grid,
+    corridor_population,
     find_corridors,
     fit_control_points,
     pull_taut,
     route_seeds,
+    seed_run,
 )
 from uavplan.planner.scenario import Scenario
 
 WALL_X = 50.0
-SHIPPED = Path(__file__).parents[2] / "scenarios" / "paper-table3.json"
 
 
 def walled(gaps=(), radars=(), plug=()):
@@ -199,12 +200,66 @@ def test_the_fit_keeps_the_seed_out_of_the_zone_the_corridor_rounds():
 
 
 def test_near_tied_corridors_are_settled_by_a_race_and_it_is_deterministic():
-    scenario = Scenario.model_validate_json(SHIPPED.read_text())
+    # two gaps mirrored about the start-goal line, which sits on the grid's mirror line too,
+    # so the two corridors through them tie exactly
+    doc = walled(gaps=[11.5, 41.5]).model_dump(mode="json")
+    doc["start"]["y"] = doc["goal"]["y"] = 26.5
+    scenario = Scenario.model_validate(doc)
     a = make_plan(scenario, seed=3, max_fe=8000)
     b = make_plan(scenario, seed=3, max_fe=8000)
     raced = a["route_stage"]["raced"]
     assert raced == b["route_stage"]["raced"] and a["cost"] == b["cost"]
-    assert len(raced) >= 2  # the shipped scenario's two cheapest seeds are 0.3 % apart
+    assert len(raced) >= 2
     best = min(raced, key=lambda r: (r["violation"], r["cost"]))
     assert a["route_stage"]["chosen"] == best["corridor"]
     assert a["evaluations"] == 8000 and a["route_stage"]["evaluations"] >= 2 * RACE_FE
+
+
+def test_a_warp_spreads_the_targets_inside_a_threat_by_its_factor():
+    line = np.array([[0.0, 0.0], [30.0, 0.0]])
+    threat = np.array([[15.0, 0.0, 5.0]])  # the line is inside it from x = 10 to 20
+    uu = np.linspace(0.0, 1.0, 401)
+    plain = _warped_targets(line, threat, 1.0, uu)
+    np.testing.assert_allclose(plain[:, 0], 30 * uu, atol=1e-9)
+    # with warp 2 the 10 km inside cost the parameter of 5 km: the parameter spans 25 "km"
+    warped = _warped_targets(line, threat, 2.0, uu)[:, 0]
+    np.testing.assert_allclose(
+        np.interp([10 / 25, 15 / 25, 1.0], uu, warped), [10, 20, 30], atol=0.02
+    )
+    step = np.diff(warped)
+    inside, outside = (warped[1:] > 11) & (warped[1:] < 19), warped[1:] < 9
+    np.testing.assert_allclose(step[inside].mean() / step[outside].mean(), 2.0, rtol=1e-3)
+
+
+def test_a_warped_seed_crosses_a_threat_in_fewer_legs_and_pays_less():
+    # the only gap in the wall is defended, so the corridor must cross the radar
+    scenario = walled(gaps=[31.5], radars=[(WALL_X, 31.5, 7.0)])
+    problem = PathProblem(scenario)
+    line = find_corridors(scenario).corridors[0]
+    radar = TERMS.index("radar")
+    costs = [
+        problem.terms(fit_control_points(problem, line, warp=w)[None])[0][radar] for w in (1, 3)
+    ]
+    assert costs[1] < 0.8 * costs[0], costs
+
+
+def test_the_corridor_population_holds_every_warp_cheapest_first_and_follows_the_seed():
+    problem = PathProblem(walled(gaps=[31.5], radars=[(WALL_X, 31.5, 7.0)]))
+    seeding = seed_run(problem, seed=2, max_fe=1000, copies=5)
+    stage = seeding.stage
+    f, _ = problem.evaluate(stage.variants[seeding.chosen])
+    assert np.all(np.diff(f) >= 0) and stage.variants.shape[1] == len(RouteOptions().warps)
+    x0 = seeding.x0
+    assert x0.shape == (5, problem.dim)
+    np.testing.assert_array_equal(x0[:3], stage.variants[seeding.chosen])
+    np.testing.assert_array_equal(stage.seeds[seeding.chosen], x0[0])
+    assert seeding.evaluations == stage.variants.shape[0] * stage.variants.shape[1]
+    again = corridor_population(problem, stage, seeding.chosen, 2, 5)
+    other = corridor_population(problem, stage, seeding.chosen, 3, 5)
+    np.testing.assert_array_equal(again, x0)
+    assert not np.array_equal(other[3:], x0[3:]) and np.array_equal(other[:3], x0[:3])
+    # too few copies for every warp: the cheapest and moved copies of it
+    two = corridor_population(problem, stage, seeding.chosen, 2, 2)
+    np.testing.assert_array_equal(two[0], x0[0])
+    # a budget too small for every warp evaluates the first warp's seeds only
+    assert seed_run(problem, seed=2, max_fe=4).evaluations <= 2
