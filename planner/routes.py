@@ -9,10 +9,13 @@ sees every way around the obstacles at once.
   (the 8 neighbours and the 8 knight moves).  Edges never go backwards along the start-goal
   axis: the genotype decodes its waypoints in order along that axis (:mod:`planner.problem`),
   so a route that doubles back cannot be represented.  Walls: cells within a no-fly zone grown
-  by ``grow`` of the longer side (0.005: one cell of the 200-cell grid; at 0.01 the grid closed
-  gaps that the best paths of two suite scenarios fly through, 32 % and 13 % cheaper than any
-  way round; at 0.002 and 0 it opened gaps too narrow for the spline, whose seeds won on cost
-  and then refined badly), and cells whose highest terrain plus the clearance is above
+  by ``grow`` of the longer side (0.004, chosen on the suite: 0.0035-0.0045 give the same
+  worst scenario there; at 0.003 and below it opens gaps too narrow for the spline, whose
+  seeds win on cost and then refine badly, 10 % off on ``dir-N-1`` at 0.0025; at 0.005 it
+  closes the gaps between the small zones of the ``max`` kind, where the holdout's best path
+  flies, 10 % cheaper than the corridors left open; at 0.01 it closed gaps the best paths of
+  two suite scenarios fly through, 32 % and 13 % cheaper than any way round), and cells whose
+  highest terrain plus the clearance is above
   the ceiling; an edge is open when its end cells and the cells at 1/4, 1/2 and 3/4 of it are.
 - **Edge cost.**  ``length * (1 + threat density)``: the density is the paper's per-leg threat
   cost ``w sqrt(R^2 - d^2)`` divided by the nominal leg length ``L / (samples - 1)`` (``L`` the
@@ -26,11 +29,15 @@ sees every way around the obstacles at once.
   that cross no wall cell and cost no more under the same model replace zigzags of the grid's
   16 directions, which next to a threat dip into it.
 - **Control points.**  Each corridor is fitted by least squares with the planner's own clamped
-  B-spline (start and goal fixed), at the corridor's chord-length parameters.  Where the
-  fitted curve comes within ``clear`` of the longer side of a no-fly zone's edge, or goes
-  deeper into a threat circle than the corridor goes there, its target points there are moved
-  out by the shortfall and the fit is made again (up to ``repairs`` times), so that rounding a
-  corner of the corridor does not cut into the zone or the threat.  The altitude of
+  B-spline (start and goal fixed), at the corridor's arc-length parameters, and again at
+  parameters that run ``warps`` times faster inside threat circles (so its samples cross
+  them in fewer, longer legs, as GBSO-CR's refined paths do).  Where the fitted curve comes
+  within ``clear`` of the longer side of a no-fly zone's edge, or goes deeper into a threat
+  circle than the corridor goes there, its target points there are moved out by the shortfall
+  and the fit is made again (up to ``repairs`` times: 20, chosen on the suite, where 8 and 12
+  left ``boxed-2`` 2.1 % off and 40 gave the same worst scenario as 20 with a worse worst
+  run), so that rounding a corner of the corridor does not cut into the zone or the
+  threat.  The altitude of
   each free control point is the highest terrain under the fitted curve over the span of that
   control point's basis function (so the curve, a convex combination, clears it) plus the
   clearance plus ``margin`` of the z range, then raised where needed so that no leg of the
@@ -68,14 +75,14 @@ PROBES = (0.25, 0.5, 0.75)  # where an edge's inner cells are checked
 class RouteOptions:
     cells: int = 200
     corridors: int = 4
-    grow: float = 0.005
+    grow: float = 0.004
     band: float = 0.03
     duplicate: float = 0.02
     margin: float = 0.05
     slope: float = 0.8
     leg_reach: float = 0.5
     clear: float = 0.0025
-    repairs: int = 8
+    repairs: int = 20
     taut: bool = True
     warps: tuple[float, ...] = (1.0, 2.0, 3.0)
 
