@@ -731,13 +731,20 @@ def seed_run(
 
     One corridor per population: the per-variable donors and crossover of BSO mix coordinates
     across individuals, and children of two routes never beat the seeds.  Each corridor's
-    fitted seeds (one per warp, :func:`fit_control_points`) are evaluated (one FE each), the
-    cheapest stands for the corridor in ``stage.seeds``, and the seed of lowest cost wins; a
-    budget too small for every warp evaluates the first warp's only.  Cost, not the
-    feasibility rules: the corridors avoid the walls by construction, and a seed's violations
-    are the fit's (a corner cut, a climb a little steep), which the run's epsilon comparison
-    repairs; preferring a feasible seed picked long detours over the cheapest corridor.  The
-    choice depends on the scenario and ``seed`` only, not on the algorithm that runs next.
+    fitted seeds (one per warp, :func:`fit_control_points`) are evaluated (one FE each); the
+    cheapest stands for the corridor in ``stage.seeds`` and leads its population.  The
+    corridor's cost is the least among its seeds whose violation is no more than the plain
+    fit's (the first warp), and the corridor of lowest cost wins.  A budget too small for every
+    warp evaluates the first warp's only.
+
+    Cost, not the feasibility rules: the corridors avoid the walls by construction, and a
+    seed's violations are the fit's (a corner cut, a climb a little steep), which the run's
+    epsilon comparison repairs; preferring a feasible seed picked long detours over the
+    cheapest corridor.  But a warp may not buy its corridor the choice with violation: on the
+    generated ``dense-401`` a corridor's seeds at warps 2 and 3 cost 692 and 637 with
+    violations of 29 and 46 (its plain seed 996 and 0.003); chosen, they refined to 833-1017,
+    against 746 for the corridor that wins now.  The choice depends on the scenario and
+    ``seed`` only, not on the algorithm that runs next.
     """
     t0 = time.perf_counter()
     stage = route_seeds(problem, options)
@@ -749,12 +756,13 @@ def seed_run(
     if not len(variants):  # a budget of one FE leaves nothing to choose a corridor with
         return Seeding(None, stage, -1, 0, time.perf_counter() - t0)
     k, w, d = variants.shape
-    f, _ = problem.evaluate(variants.reshape(-1, d))
-    f = f.reshape(k, w)
+    f, v = (a.reshape(k, w) for a in problem.evaluate(variants.reshape(-1, d)))
     order = np.argsort(f, axis=1, kind="stable")
     stage.variants = np.take_along_axis(variants, order[..., None], axis=1)
     stage.seeds = stage.variants[:, 0].copy()
-    f = np.take_along_axis(f, order, axis=1)[:, 0]
+    # a warp may not buy the corridor's place with violation: its cost counts only if it
+    # breaks no more than the plain fit does
+    f = np.where(v > v[:, :1], np.inf, f).min(axis=1)
     best = int(np.argmin(f))
     x0 = corridor_population(problem, stage, best, seed, copies)
     return Seeding(x0, stage, best, k * w, time.perf_counter() - t0, f)

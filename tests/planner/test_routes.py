@@ -3,6 +3,7 @@
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -23,6 +24,7 @@ from uavplan.planner.routes import (
 from uavplan.planner.scenario import Scenario
 
 WALL_X = 50.0
+FIXTURES = Path(__file__).parent / "fixtures"
 
 
 def walled(gaps=(), radars=(), plug=()):
@@ -263,3 +265,16 @@ def test_the_corridor_population_holds_every_warp_cheapest_first_and_follows_the
     np.testing.assert_array_equal(two[0], x0[0])
     # a budget too small for every warp evaluates the first warp's seeds only
     assert seed_run(problem, seed=2, max_fe=4).evaluations <= 2
+
+
+def test_a_warp_does_not_buy_its_corridor_the_choice_with_violation():
+    # a generated scenario (benchmarks/suite/generate.py --offset 400): one corridor's warped
+    # seeds cost least of all but cut deep into no-fly zones; chosen, they refined 12-36 % worse
+    problem = PathProblem(Scenario.model_validate_json((FIXTURES / "dense-401.json").read_text()))
+    seeding = seed_run(problem, seed=1, max_fe=20000)
+    k, w, d = seeding.stage.variants.shape
+    f, v = (a.reshape(k, w) for a in problem.evaluate(seeding.stage.variants.reshape(-1, d)))
+    cheapest = int(np.argmin(f.min(axis=1)))
+    assert v[cheapest].max() > 10 * max(v[cheapest].min(), 1e-3)  # the trap is real
+    assert seeding.chosen != cheapest
+    assert v[seeding.chosen].max() == 0.0
