@@ -9,10 +9,10 @@ sees every way around the obstacles at once.
   (the 8 neighbours and the 8 knight moves).  Edges never go backwards along the start-goal
   axis: the genotype decodes its waypoints in order along that axis (:mod:`planner.problem`),
   so a route that doubles back cannot be represented.  Walls: cells within a no-fly zone grown
-  by ``grow`` of the longer side (0.004, chosen on the suite: 0.0035-0.0045 give the same
-  worst scenario there; at 0.003 and below it opens gaps too narrow for the spline, whose
-  seeds win on cost and then refine badly, 10 % off on ``dir-N-1`` at 0.0025; at 0.005 it
-  closes the gaps between the small zones of the ``max`` kind, where the holdout's best path
+  by ``grow`` of the longer side (0.004: on the suite 0.0035-0.005 give the same worst
+  scenario; at 0.003 and below it opens gaps too narrow for the spline, whose seeds win on
+  cost and then refine badly, 10 % off on ``dir-N-1`` at 0.0025; the holdout decided against
+  0.005, which closes the gaps between the small zones of its ``max-101``, where the best path
   flies, 10 % cheaper than the corridors left open; at 0.01 it closed gaps the best paths of
   two suite scenarios fly through, 32 % and 13 % cheaper than any way round), and cells whose
   highest terrain plus the clearance is above
@@ -29,15 +29,14 @@ sees every way around the obstacles at once.
   that cross no wall cell and cost no more under the same model replace zigzags of the grid's
   16 directions, which next to a threat dip into it.
 - **Control points.**  Each corridor is fitted by least squares with the planner's own clamped
-  B-spline (start and goal fixed), at the corridor's arc-length parameters, and again at
-  parameters that run ``warps`` times faster inside threat circles (so its samples cross
-  them in fewer, longer legs, as GBSO-CR's refined paths do).  Where the fitted curve comes
-  within ``clear`` of the longer side of a no-fly zone's edge, or goes deeper into a threat
-  circle than the corridor goes there, its target points there are moved out by the shortfall
-  and the fit is made again (up to ``repairs`` times: 20, chosen on the suite, where 8 and 12
-  left ``boxed-2`` 2.1 % off and 40 gave the same worst scenario as 20 with a worse worst
-  run), so that rounding a corner of the corridor does not cut into the zone or the
-  threat.  The altitude of
+  B-spline (start and goal fixed), at the corridor's arc-length parameters, and again with the
+  curve covering ``warps`` times the ground per unit of parameter inside threat circles (so its
+  samples cross them in fewer, longer legs, as GBSO-CR's refined paths do).  Where the fitted
+  curve comes within ``clear`` of the longer side of a no-fly zone's edge, or goes deeper into a
+  threat circle than the corridor goes there, its target points there are moved out by the
+  shortfall and the fit is made again (up to ``repairs`` times: 20, chosen on the suite, where 8
+  and 12 left ``boxed-2`` 2.1 % off, 20 1.8 % and 40 2.0 % with a worse worst run), so that
+  rounding a corner of the corridor does not cut into the zone or the threat.  The altitude of
   each free control point is the highest terrain under the fitted curve over the span of that
   control point's basis function (so the curve, a convex combination, clears it) plus the
   clearance plus ``margin`` of the z range, then raised where needed so that no leg of the
@@ -608,8 +607,8 @@ def fit_control_points(problem, line: np.ndarray, options: RouteOptions = RouteO
 
 
 def _warped_targets(line, threats, warp, uu) -> np.ndarray:
-    """Points of ``line`` at the spline parameters ``uu``: by arc length, with parameter
-    spent ``warp`` times faster where the line is inside a threat circle.
+    """Points of ``line`` at the spline parameters ``uu``: by arc length, except that where the
+    line is inside a threat circle a unit of parameter covers ``warp`` times the ground.
 
     The paper's threat cost is a sum over the legs between the spline's samples, and the samples
     are evenly spread in the parameter, so a path that crosses a circle in fewer, longer legs
