@@ -7,16 +7,17 @@ Waypoints.  The plan's clamped cubic B-spline (its ``control_points``) is resamp
 metres, and reduced greedily: from each kept point the next one is the farthest dense sample whose
 straight leg stays within ``tolerance_m`` (3D) of every dense sample in between, found by doubling
 the reach and then bisecting.  Because the distance to a segment is convex, the deviation between
-two dense samples exceeds the largest deviation at the samples by at most the spline's sagitta
-over one sample spacing s, s^2 / (8 R) at turn radius R (s <= tolerance / 2, and at most
-100 000 samples: 1.5 cm at R = 1 km over the 1100 km of the paper scenario).  A leg is also refused
-when it comes nearer a no-fly zone than half the spline's own margin from it (half of ``min(margin,
-tolerance)``; where the spline enters the zone, deeper than the spline does), or passes lower above
-the terrain than both ``uav.min_clearance`` and the spline over that stretch, or goes deeper into a
+two dense samples exceeds the largest deviation at the samples by at most the spline's sagitta over
+one sample spacing s, s^2 / (8 R) at turn radius R (s <= tolerance / 2, and at most 100 000 samples:
+1.5 cm at R = 1 km over the 1100 km of the paper scenario).  A leg is also refused when it comes
+nearer a no-fly zone than half the spline's own margin from it (half of ``min(margin, tolerance)``;
+where the spline enters the zone, deeper than the spline does), or passes lower above the terrain
+than ``uav.min_clearance`` plus half the spline's margin above it over that stretch (half of
+``min(margin, tolerance)``; where the spline is lower, lower than the spline), or goes deeper into a
 radar or artillery circle than the spline does (0 where the spline keeps out) by more than
 ``THREAT_DEPTH_SLACK`` of the tolerance (0.25 m at the default).  A leg used to be allowed to touch
-a zone the spline skirts, and to cut into threat circles: on the valley plan (seed 1, seeded
-routes, Aerosonde limits, as planned before the route stage's 5b7cf4f; kept as
+a zone the spline skirts, and to cut into threat circles: on the valley plan (seed 1, seeded routes,
+Aerosonde limits, as planned before the route stage's 5b7cf4f; kept as
 ``tests/validator/data/valley_seed1_hugging.json``) legs ran 1 mm to 9 cm outside a zone the spline
 cleared by 1.44 m, and the JSBSim flight of the mission, off its legs by centimetres, entered it;
 its mission also flew 626.5 m inside a radar circle the spline avoided.  The two rules cost that
@@ -140,6 +141,10 @@ MIN_TOLERANCE_M = 0.5
 MIN_ACCEPTANCE_RADIUS_M = 1.0
 MAX_ACCEPTANCE_RADIUS_M = 255.0  # ArduPlane: MIN(0xFF, param2)
 ZONE_MARGIN_KEPT = 0.5  # of the spline's margin from a no-fly zone, by every leg and turn
+# of the spline's margin above uav.min_clearance, by every leg and turn: legs at the clearance
+# itself were flown 1 cm below it by the Aerosonde (the valley plan's mission, seed 1, after the
+# route stage's warps), where the spline kept 4.3 m above it
+TERRAIN_MARGIN_KEPT = 0.5
 THREAT_DEPTH_SLACK = 0.01  # of the tolerance: how much deeper than the spline a leg may go
 TURN_STEP_M = 2.0
 TURN_HORIZON_L1 = 5.0
@@ -295,8 +300,17 @@ class _LegChecker:
             if len(floor) and (segment_distances(centres, a[:2], b[:2]) < floor - 1e-6).any():
                 return False
         leg = a + np.linspace(0.0, 1.0, j - i + 1)[:, None] * (b - a)
-        need = min(self.h_min, float(self.clearance[i : j + 1].min()))
+        need = self.clearance_floor(self.clearance[i : j + 1].min())
         return bool((leg[:, 2] - self._ground(leg)).min() >= need - 1e-6)
+
+    def clearance_floor(self, low):
+        """The least height above the terrain a leg or a cut turn may fly over a stretch where
+        the spline keeps ``low``: ``uav.min_clearance`` plus ``TERRAIN_MARGIN_KEPT`` of the
+        spline's margin above it (of the tolerance where the margin exceeds it); where the
+        spline itself is lower than the clearance, no lower than the spline."""
+        margin = np.asarray(low, dtype=float) - self.h_min
+        keep = np.minimum(margin, self.tolerance) * TERRAIN_MARGIN_KEPT
+        return np.where(margin >= 0, self.h_min + keep, low)
 
 
 def reduce_path(checker: _LegChecker) -> list[int]:
@@ -436,7 +450,7 @@ def turn_margins(
     """For each corner (indices into ``kept[1:-1]``'s waypoints, 1-based into ``kept``) flown with
     its acceptance radius ``radii``: the least margin (m) the cut turn keeps over what a leg must
     keep: the zone floor of each no-fly zone, and the terrain clearance of the stretch (the
-    lesser of ``uav.min_clearance`` and the spline's own between the neighbouring waypoints).
+    :meth:`_LegChecker.clearance_floor` of the spline's between the neighbouring waypoints).
     Returned as (M, 2): the no-fly margin, the terrain margin.  Negative: the turn comes closer
     than a leg may.  ``alt_msl_m`` is the origin's height above MSL."""
     b = checker.pts[np.asarray(kept)[corners]]
@@ -465,7 +479,7 @@ def _turn_margins(checker, kept, corners, switch, model) -> np.ndarray:
     ground = checker._ground(np.column_stack([track.reshape(-1, 2), np.zeros(track[..., 0].size)]))
     clearance = z - ground.reshape(z.shape)
     low = np.array([checker.clearance[i : j + 1].min() for i, j in zip(ia, ic, strict=True)])
-    need = np.minimum(checker.h_min, low)
+    need = checker.clearance_floor(low)
     return np.stack([margin, np.where(past, np.inf, clearance - need[:, None]).min(axis=1)], 1)
 
 

@@ -77,8 +77,9 @@ def arc_plan() -> PlanDocument:
 
 
 @cache
-def hill_plan() -> PlanDocument:
-    """A path 40 m above the terrain over the hill at (700, 120), in a scenario of its own."""
+def hill_plan(above: float = 0.04) -> PlanDocument:
+    """A path whose control points are ``above`` (km; 40 m) the terrain over the hill at
+    (700, 120), in a scenario of its own."""
     doc = json.loads(load_scenario().model_dump_json())
     scenario = parse_scenario(doc)
     xs = np.linspace(480, 920, 11)
@@ -87,7 +88,7 @@ def hill_plan() -> PlanDocument:
     doc["goal"] = {"x": 950, "y": 120, "z": 0.1}
     doc["path"]["control_points"] = 11
     scenario = parse_scenario(doc)
-    return hand_laid_plan(scenario, np.column_stack([xs, np.full(11, 120.0), ground + 0.04]))
+    return hand_laid_plan(scenario, np.column_stack([xs, np.full(11, 120.0), ground + above]))
 
 
 # -- helpers --------------------------------------------------------------------------------
@@ -221,6 +222,34 @@ def test_legs_keep_the_terrain_clearance_over_a_hill():
         pts = a + np.linspace(0, 1, 400)[:, None] * (b - a)
         clearance = pts[:, 2] - sc.terrain_map.height(pts[:, 0] / 1000, pts[:, 1] / 1000) * 1000
         assert clearance.min() >= floor - 0.5
+
+
+def test_legs_keep_half_the_splines_margin_above_the_clearance():
+    # a mission leg at the clearance itself was flown 1 cm below it by the Aerosonde
+    plan = hill_plan(above=0.3)
+    sc = plan.scenario
+    spline = spline_points_m(plan, 20.0)
+    ground = sc.terrain_map.height(spline[:, 0] / 1000, spline[:, 1] / 1000) * 1000
+    h_min = sc.uav.min_clearance * 1000
+    margin = (spline[:, 2] - ground).min() - h_min
+    assert margin > 5.0  # the spline keeps well above the clearance
+    mission = build_mission(plan, ORIGIN, tolerance_m=2000.0)
+    start_z = home_ground_m(plan)
+    legs = np.column_stack(
+        [
+            local_m(mission.items[2:-1], sc),
+            [w.alt + start_z for w in mission.items[2:-1]],
+        ]
+    )
+    legs = np.vstack([spline[0], legs])
+    pts = np.vstack(
+        [
+            a + np.linspace(0, 1, 400)[:, None] * (b - a)
+            for a, b in zip(legs[:-1], legs[1:], strict=True)
+        ]
+    )
+    clearance = pts[:, 2] - sc.terrain_map.height(pts[:, 0] / 1000, pts[:, 1] / 1000) * 1000
+    assert clearance.min() >= h_min + 0.5 * min(margin, 2000.0) - 0.5
 
 
 def test_max_items_loosens_the_tolerance_and_says_so():
