@@ -204,6 +204,15 @@ def _options(text: str) -> dict:
     return {k: _number(v) if ":" not in v else tuple(map(float, v.split(":"))) for k, v in pairs}
 
 
+def _with_schedule(options: dict) -> dict:
+    """``eps_rho=0.5`` and the like become ``epsilon=EpsilonSchedule(rho=0.5)``."""
+    from uavplan.planner.optimizers.epsilon import EpsilonSchedule
+
+    eps = {k[4:]: v for k, v in options.items() if k.startswith("eps_")}
+    rest = {k: v for k, v in options.items() if not k.startswith("eps_")}
+    return {**rest, "epsilon": EpsilonSchedule(**eps)} if eps else rest
+
+
 def _number(v: str):
     return float(v) if "." in v or "e" in v else int(v)
 
@@ -279,7 +288,7 @@ def main(argv=None) -> int:
         planning.RACE_FE if args.race_fe is None else args.race_fe,
     )
     if seeded:
-        seeded = {args.algorithm: seeded}
+        seeded = {args.algorithm: _with_schedule(seeded)}
     if args.only:
         names = [n for n in names if n in args.only.split(",")]
     if args.best_known:

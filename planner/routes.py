@@ -25,6 +25,18 @@ sees every way around the obstacles at once.
 - **Diversity.**  After each corridor, the cost of the edges within a band of ``band`` of the
   longer side around it is doubled and the search runs again; a corridor whose mean distance
   to an earlier one is below ``duplicate`` of the longer side is dropped.
+- **Straightened.**  The penalty also bends a later corridor wherever it runs near an earlier
+  one, not only where it goes another way: on the shipped scenario the fourth keeps out of the
+  second's band up to the goal and climbs to y = 552 to do so (1062.6 long).  So each
+  penalised path is searched again under the plain weights within a tube of ``tube`` of the
+  longer side around it, and the result joins the corridors too (unless it duplicates one):
+  the fourth straightened is 1025.9 long, meets the goal the way the best path known does, and
+  its seed wins (shipped scenario, 25 seeds: 1026.4 +- 1.35 to 1022.0 +- 1.35).  The suite
+  gives the same figures with tubes of 0.04, 0.08 and 0.1 (0.06 put ``dir-NE-1`` 0.7 % worse,
+  from the run's budget moved by a few FEs); at 0.08 and 0.1 the shipped scenario races its
+  second corridor against the straightened one and takes the second in 4 of 25 runs (1023.3),
+  so 0.04 is kept.  The holdout and the fresh sets of offsets 200-500 gave the same worst
+  scenarios (within 0.03 points), offset 600 a better one (22.08 % to 20.80 %).
 - **Taut.**  Each corridor's cell path is pulled taut (:func:`pull_taut`): straight shortcuts
   that cross no wall cell and cost no more under the same model replace zigzags of the grid's
   16 directions, which next to a threat dip into it.
@@ -84,6 +96,7 @@ class RouteOptions:
     repairs: int = 20
     taut: bool = True
     warps: tuple[float, ...] = (1.0, 2.0, 3.0)
+    tube: float = 0.04
 
 
 @dataclass
@@ -444,19 +457,19 @@ def find_corridors(scenario, options: RouteOptions = RouteOptions()) -> RouteSta
     side = max(ny, nx) * grid.cell
     weight = graph.weight.copy()
     stage = RouteStage()
+    searched = 0  # corridors found by the penalised search itself
     for _ in range(2 * options.corridors):
         nodes, _cost = _shortest(graph, weight, s, g)
         if not nodes:
             break
+        penalised = bool(stage.corridors)  # the first search is the unpenalised optimum
+        searched += _add_corridor(stage, graph, grid, nodes, (start, goal, axis), options)
+        if options.tube and penalised:
+            straight = _within_tube(graph, grid, nodes, options.tube * side, s, g)
+            _add_corridor(stage, graph, grid, straight, (start, goal, axis), options)
+        if searched == options.corridors:
+            break
         j, i = np.unravel_index(np.array(nodes), grid.shape)
-        line = _with_ends(grid.centres(j, i), start, goal, axis)
-        if options.taut:
-            line = pull_taut(line, grid)
-        if not any(_mean_distance(line, c) < options.duplicate * side for c in stage.corridors):
-            stage.corridors.append(line)
-            stage.graph_costs.append(float(graph.weight[graph.edges(np.array(nodes))].sum()))
-            if len(stage.corridors) == options.corridors:
-                break
         on = np.zeros(grid.shape, bool)
         on[j, i] = True
         band = ndimage.distance_transform_edt(~on) * grid.cell <= options.band * side
@@ -464,6 +477,33 @@ def find_corridors(scenario, options: RouteOptions = RouteOptions()) -> RouteSta
     if not stage.corridors:
         stage.blocked = blocked_report(scenario, grid, graph, s, axis)
     return stage
+
+
+def _add_corridor(stage: RouteStage, graph: Graph, grid: Grid, nodes, ends, options) -> bool:
+    """Append the cell path ``nodes`` to ``stage`` as a corridor (pulled taut) unless it
+    duplicates one already there; whether it was added."""
+    start, goal, axis = ends
+    j, i = np.unravel_index(np.array(nodes), grid.shape)
+    line = _with_ends(grid.centres(j, i), start, goal, axis)
+    if options.taut:
+        line = pull_taut(line, grid)
+    side = max(grid.shape) * grid.cell
+    if any(_mean_distance(line, c) < options.duplicate * side for c in stage.corridors):
+        return False
+    stage.corridors.append(line)
+    stage.graph_costs.append(float(graph.weight[graph.edges(np.array(nodes))].sum()))
+    return True
+
+
+def _within_tube(graph: Graph, grid: Grid, nodes: list[int], width: float, s, g) -> list[int]:
+    """The cheapest path under the unpenalised weights among the cells within ``width`` of
+    ``nodes``: the corridor the penalised search found, without the detours that the penalty
+    alone put in it."""
+    on = np.zeros(grid.shape, bool)
+    on[np.unravel_index(np.array(nodes), grid.shape)] = True
+    tube = (ndimage.distance_transform_edt(~on) * grid.cell <= width).ravel()
+    weight = np.where(tube[graph.src] & tube[graph.dst], graph.weight, np.inf)
+    return _shortest(graph, weight, s, g)[0] or nodes
 
 
 def blocked_report(scenario, grid: Grid, graph: Graph, s: int, axis: np.ndarray) -> dict:

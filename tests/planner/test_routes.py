@@ -12,7 +12,10 @@ from uavplan.planner.problem import TERMS, PathProblem
 from uavplan.planner.routes import (
     Grid,
     RouteOptions,
+    _mean_distance,
     _warped_targets,
+    _within_tube,
+    build_graph,
     build_grid,
     corridor_population,
     find_corridors,
@@ -21,7 +24,7 @@ from uavplan.planner.routes import (
     route_seeds,
     seed_run,
 )
-from uavplan.planner.scenario import Scenario
+from uavplan.planner.scenario import Scenario, load_scenario
 
 WALL_X = 50.0
 FIXTURES = Path(__file__).parent / "fixtures"
@@ -201,20 +204,61 @@ def test_the_fit_keeps_the_seed_out_of_the_zone_the_corridor_rounds():
     assert problem.terms(fitted[None])[0][no_fly] == 0
 
 
+def test_the_tube_takes_the_detour_the_penalty_put_in_a_corridor_out():
+    # an open 100 x 100 grid; the penalised search's path bumps 10 cells up and back down
+    n = 100
+    walls = np.zeros((n, n), bool)
+    grid = Grid(0.0, 0.0, 1.0 / n, (n, n), walls, walls.copy(), np.zeros((n, n)))
+    graph = build_graph(grid, np.array([1.0, 0.0]))
+    i = np.arange(10, 91)
+    j = 50 + np.clip(10 - np.abs(i - 50), 0, None)  # 45 degrees up from i = 40, down to i = 60
+    bump = (j * n + i).tolist()
+    s, g = bump[0], bump[-1]
+    cost = lambda nodes: graph.weight[graph.edges(np.array(nodes))].sum()  # noqa: E731
+    assert cost(bump) == pytest.approx(0.6 + 0.2 * np.sqrt(2))  # 60 cells straight, 20 diagonal
+    wide = _within_tube(graph, grid, bump, 0.15, s, g)  # the tube holds the straight line
+    assert cost(wide) == pytest.approx(0.8)
+    assert np.all(np.array(wide) // n == 50)
+    narrow = _within_tube(graph, grid, bump, 0.05, s, g)  # it does not: a lower bump
+    assert cost(wide) < cost(narrow) < cost(bump)
+    # at i = 50 the cells within 5 of the bump's sides (j - i = +-10) have (60 - j) / sqrt(2)
+    # <= 5, so j >= 53, and the cheapest path keeps to the tube's lower edge
+    assert (np.array(narrow) // n).max() == 53
+
+
+def test_the_penalised_corridors_stay_and_the_straightened_join_them():
+    # the shipped scenario: the fourth corridor of the penalised search keeps clear of the
+    # second's band all the way and climbs to y = 552 before the goal; straightened, it meets
+    # the goal from y = 518 (the best path known, 1017.6, flies that way)
+    scenario = load_scenario("paper-table3")
+    plain = find_corridors(scenario, RouteOptions(tube=0.0))
+    both = find_corridors(scenario)
+    for c in plain.corridors:
+        assert any(np.array_equal(c, d) for d in both.corridors)
+    extra = [d for d in both.corridors if not any(np.array_equal(c, d) for c in plain.corridors)]
+    fourth = plain.corridors[3]
+    straightened = min(extra, key=lambda d: _mean_distance(d, fourth))
+    assert _mean_distance(straightened, fourth) < 0.04 * 1000  # within the tube
+    length = lambda c: np.hypot(*np.diff(c, axis=0).T).sum()  # noqa: E731
+    assert length(straightened) < length(fourth) - 30  # 1025.9 against 1062.6
+    assert length(straightened) < min(map(length, plain.corridors))
+
+
 def test_near_tied_corridors_are_settled_by_a_race_and_it_is_deterministic():
     # two gaps mirrored about the start-goal line, which sits on the grid's mirror line too,
-    # so the two corridors through them tie exactly
+    # so the corridors through them tie (three of them, with the straightened one through the
+    # upper gap: a budget of 12 000 leaves room for their races)
     doc = walled(gaps=[11.5, 41.5]).model_dump(mode="json")
     doc["start"]["y"] = doc["goal"]["y"] = 26.5
     scenario = Scenario.model_validate(doc)
-    a = make_plan(scenario, seed=3, max_fe=8000)
-    b = make_plan(scenario, seed=3, max_fe=8000)
+    a = make_plan(scenario, seed=3, max_fe=12000)
+    b = make_plan(scenario, seed=3, max_fe=12000)
     raced = a["route_stage"]["raced"]
     assert raced == b["route_stage"]["raced"] and a["cost"] == b["cost"]
     assert len(raced) >= 2
     best = min(raced, key=lambda r: (r["violation"], r["cost"]))
     assert a["route_stage"]["chosen"] == best["corridor"]
-    assert a["evaluations"] == 8000 and a["route_stage"]["evaluations"] >= 2 * RACE_FE
+    assert a["evaluations"] == 12000 and a["route_stage"]["evaluations"] >= 2 * RACE_FE
 
 
 def test_a_warp_spreads_the_targets_inside_a_threat_by_its_factor():
