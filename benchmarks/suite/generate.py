@@ -83,6 +83,13 @@ def _base(rng, heading_deg: float, length: float = 800.0) -> dict:
     half = min(length / 2, room)
     c = np.array([w / 2, h / 2]) + rng.uniform(-30, 30, 2)
     s, g = c - half * u, c + half * u
+    while True:  # hills drawn again while an end's ground is too high to clear under the ceiling
+        doc = _area(rng, w, h, s, g)
+        if _lift_ends(doc):
+            return doc
+
+
+def _area(rng, w: float, h: float, s: np.ndarray, g: np.ndarray) -> dict:
     peaks = [
         {
             "x": _r(rng.uniform(0, w)),
@@ -93,7 +100,7 @@ def _base(rng, heading_deg: float, length: float = 800.0) -> dict:
         }
         for _ in range(7)
     ]
-    doc = {
+    return {
         "unit": "km",
         "bounds": {"x": [0, w], "y": [0, h], "z": [0, 0.5]},
         "start": {"x": _r(s[0]), "y": _r(s[1]), "z": 0.0},
@@ -105,22 +112,24 @@ def _base(rng, heading_deg: float, length: float = 800.0) -> dict:
         "uav": dict(UAV_KM),
         "path": {"control_points": 13, "samples": 100},
     }
-    _lift_ends(doc)
-    return doc
 
 
-def _lift_ends(doc: dict, above: float = 0.13) -> None:
-    """Start and goal ``above`` over the terrain (capped below the ceiling)."""
+def _lift_ends(doc: dict, above: float = 0.13) -> bool:
+    """Start and goal ``above`` over the terrain (capped below the ceiling); whether both
+    still clear the terrain by the UAV's clearance after the cap."""
     area = SimpleNamespace(
         bounds=Bounds.model_validate(doc["bounds"]),
         terrain=PeaksTerrain.model_validate(doc["terrain"]),
     )
     terrain = TerrainMap.from_scenario(area)
     top = doc["bounds"]["z"][1]
+    clear = True
     for end in ("start", "goal"):
         p = doc[end]
         ground = float(terrain.height(p["x"], p["y"]))
         p["z"] = _r(min(ground + above, top - 0.01 * top), 4)
+        clear = clear and p["z"] >= ground + doc["uav"]["min_clearance"]
+    return clear
 
 
 def _ends(doc) -> tuple[np.ndarray, np.ndarray]:
