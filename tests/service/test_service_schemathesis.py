@@ -67,7 +67,10 @@ def test_schemathesis_finds_no_server_error_and_no_nonconformance(tmp_path):
             "--suppress-health-check",
             "all",
         ]
-        run = subprocess.run(command, capture_output=True, text=True, timeout=int(seconds) + 240)
+        # cwd: schemathesis keeps its example database in ./.schemathesis, kept out of the tree
+        run = subprocess.run(
+            command, capture_output=True, text=True, timeout=int(seconds) + 240, cwd=tmp_path
+        )
     summary = run.stdout[-6000:]
     print(summary)
     assert run.returncode == 0, summary
