@@ -469,11 +469,8 @@ def find_corridors(scenario, options: RouteOptions = RouteOptions()) -> RouteSta
             _add_corridor(stage, graph, grid, straight, (start, goal, axis), options)
         if searched == options.corridors:
             break
-        j, i = np.unravel_index(np.array(nodes), grid.shape)
-        on = np.zeros(grid.shape, bool)
-        on[j, i] = True
-        band = ndimage.distance_transform_edt(~on) * grid.cell <= options.band * side
-        weight = np.where(band.ravel()[graph.src], 2 * weight, weight)
+        band = _cells_near(grid, nodes, options.band * side)
+        weight = np.where(band[graph.src], 2 * weight, weight)
     if not stage.corridors:
         stage.blocked = blocked_report(scenario, grid, graph, s, axis)
     return stage
@@ -499,11 +496,16 @@ def _within_tube(graph: Graph, grid: Grid, nodes: list[int], width: float, s, g)
     """The cheapest path under the unpenalised weights among the cells within ``width`` of
     ``nodes``: the corridor the penalised search found, without the detours that the penalty
     alone put in it."""
-    on = np.zeros(grid.shape, bool)
-    on[np.unravel_index(np.array(nodes), grid.shape)] = True
-    tube = (ndimage.distance_transform_edt(~on) * grid.cell <= width).ravel()
+    tube = _cells_near(grid, nodes, width)
     weight = np.where(tube[graph.src] & tube[graph.dst], graph.weight, np.inf)
     return _shortest(graph, weight, s, g)[0] or nodes
+
+
+def _cells_near(grid: Grid, nodes, width: float) -> np.ndarray:
+    """(cells,) whether each cell's centre is within ``width`` of a cell of the path ``nodes``."""
+    on = np.zeros(grid.shape, bool)
+    on[np.unravel_index(np.array(nodes), grid.shape)] = True
+    return (ndimage.distance_transform_edt(~on) * grid.cell <= width).ravel()
 
 
 def blocked_report(scenario, grid: Grid, graph: Graph, s: int, axis: np.ndarray) -> dict:
