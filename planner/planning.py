@@ -21,9 +21,13 @@ ROUTE_OPTIONS = RouteOptions()
 # Seeded runs of the two BSO variants start with a step of 5 % of each range instead of 12 %:
 # the route stage has chosen the corridor, and at 12 % GBSO-CR spent the first half of the
 # budget without improving the seed (chosen on the suite: 0.04-0.06 alike, see the README).
+# They also get their best path back when the population has held no feasible one for a tenth
+# of the budget (``reinject_after``, planner.optimizers.base.Reinjection), chosen on the suite
+# over 10 seeds: at 0 and 0.05 a boxed-2 run lost a route it had found on its own (7.7 %), at
+# 0.15 and 0.2 dir-NE-1 kept a 4.15 % run that 0.1 takes to 2.72 %.
 SEEDED_OPTIONS: dict[str, dict] = {
-    "gbso-cr": {"step_fraction": 0.05},
-    "gbso": {"step_fraction": 0.05},
+    "gbso-cr": {"step_fraction": 0.05, "reinject_after": 0.1},
+    "gbso": {"step_fraction": 0.05, "reinject_after": 0.1},
 }
 
 

@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 from typing import Protocol
 
 import numpy as np
-from uavplan.planner.optimizers.epsilon import eps_better
+from uavplan.planner.optimizers.epsilon import eps_better, eps_order
 
 
 class Problem(Protocol):
@@ -122,6 +122,44 @@ def one_to_one(X, f, v, new, fn, vn, eps):
     X, f, v = X.copy(), f.copy(), v.copy()
     X[:k][win], f[:k][win], v[:k][win] = new[win], fn[win], vn[win]
     return X, f, v
+
+
+class Reinjection:
+    """Puts the best individual ever evaluated back in a population that has been without any
+    feasible individual for ``after`` FEs, in place of its worst member, if under the current
+    eps level it beats every member.  ``after=None`` never does (the paper's algorithms).
+
+    The epsilon level lets infeasible ideas replace feasible ones while eps is large, and a run
+    seeded with a feasible path can lose it that way: on a generated wall (``wall-801``) the
+    children that cut the wall replace every seed within 1000 FEs, the population spends the
+    next 11 000 FEs regaining feasibility, and regains it 7 % above the best known.  Given its
+    best path back, the run refines that instead.  The wait keeps the epsilon level's useful
+    excursions: on the suite's ``boxed-2`` a run whose population regained feasibility on its
+    own after 700 FEs found a route 5 % cheaper than the one it had lost (the seed's), and putting
+    the seed back at once threw that away.  It costs no FE: the best individual's cost and
+    violation are known."""
+
+    def __init__(self, after: int | None):
+        self.after = after
+        self.since: int | None = None
+        self.count = 0
+
+    def __call__(self, budget: Budget, X, f, v, eps):
+        if self.after is None or budget.best_x is None:
+            return X, f, v
+        if np.any(v == 0):
+            self.since = None
+            return X, f, v
+        self.since = budget.used if self.since is None else self.since
+        order = eps_order(f, v, eps)
+        lost = eps_better(budget.best_f, budget.best_v, f[order[0]], v[order[0]], eps)
+        if budget.used - self.since < self.after or not lost:
+            return X, f, v
+        X, f, v = X.copy(), f.copy(), v.copy()
+        X[order[-1]], f[order[-1]], v[order[-1]] = budget.best_x, budget.best_f, budget.best_v
+        self.count += 1
+        self.since = None
+        return X, f, v
 
 
 def initial_population(

@@ -38,6 +38,7 @@ from uavplan.planner.optimizers.base import (
     Budget,
     OptimizeResult,
     Problem,
+    Reinjection,
     canonical,
     initial_population,
     one_to_one,
@@ -61,10 +62,13 @@ def gbso(
     step_fraction: float = 0.12,
     reinit_spread: float = 1e-3,
     epsilon: EpsilonSchedule = DEFAULT_SCHEDULE,
+    reinject_after: float | None = None,
     progress=None,
     x0: np.ndarray | None = None,
 ) -> OptimizeResult:
-    """Minimise ``problem`` with GBSO; the defaults are the paper's Table 4 where it gives them."""
+    """Minimise ``problem`` with GBSO; the defaults are the paper's Table 4 where it gives them.
+
+    ``reinject_after``: as for GBSO-CR (:func:`planner.optimizers.gbso_cr.gbso_cr`)."""
     probs = (p_one_cluster, p_one_center, p_two_centers)
     return _GBSO(
         problem,
@@ -77,6 +81,7 @@ def gbso(
         step_fraction,
         reinit_spread,
         epsilon,
+        reinject_after,
         progress,
         x0,
     ).run()
@@ -97,6 +102,7 @@ class _GBSO:
         step_fraction,
         reinit_spread,
         epsilon,
+        reinject_after,
         progress,
         x0,
     ):
@@ -111,6 +117,8 @@ class _GBSO:
         self.reinit_spread = reinit_spread
         self.schedule = epsilon
         self.reinits = 0
+        after = None if reinject_after is None else round(reinject_after * max_fe)
+        self.reinject = Reinjection(after)
 
     def run(self) -> OptimizeResult:
         X, f, v = self.budget.evaluate(
@@ -124,10 +132,18 @@ class _GBSO:
             new, fn, vn = self.budget.evaluate(new)
             X, f, v = one_to_one(X, f, v, new, fn, vn, eps)
             eps = self.schedule.update(eps, v, self.budget.used, self.budget.max_fe)
+            X, f, v = self.reinject(self.budget, X, f, v, eps)
             if self._collapsed(X) and not self.budget.exhausted:
                 X, f, v = self._reinitialise(X, f, v, eps)
         return self.budget.result(
-            self.name, self.seed, X, f, v, final_eps=eps, reinitialisations=self.reinits
+            self.name,
+            self.seed,
+            X,
+            f,
+            v,
+            final_eps=eps,
+            reinitialisations=self.reinits,
+            reinjections=self.reinject.count,
         )
 
     def _perturb(self, donors: np.ndarray) -> np.ndarray:

@@ -51,6 +51,7 @@ from uavplan.planner.optimizers.base import (
     Budget,
     OptimizeResult,
     Problem,
+    Reinjection,
     canonical,
     initial_population,
     one_to_one,
@@ -72,10 +73,15 @@ def gbso_cr(
     p_two_centers: float = 0.5,
     step_fraction: float = 0.12,
     epsilon: EpsilonSchedule = DEFAULT_SCHEDULE,
+    reinject_after: float | None = None,
     progress=None,
     x0: np.ndarray | None = None,
 ) -> OptimizeResult:
-    """Minimise ``problem`` with GBSO-CR; the defaults are the paper's Table 4."""
+    """Minimise ``problem`` with GBSO-CR; the defaults are the paper's Table 4.
+
+    ``reinject_after`` (not the paper's; the seeded runs of :mod:`planner.planning` use it): a
+    population without any feasible individual for this fraction of ``max_fe`` gets the best
+    individual ever evaluated back (:class:`planner.optimizers.base.Reinjection`)."""
     return _GBSOCR(
         problem,
         seed,
@@ -86,6 +92,7 @@ def gbso_cr(
         (p_one_cluster, p_one_center, p_two_centers),
         step_fraction,
         epsilon,
+        reinject_after,
         progress,
         x0,
     ).run()
@@ -95,7 +102,19 @@ class _GBSOCR:
     name = "gbso-cr"
 
     def __init__(
-        self, problem, seed, max_fe, pop_size, m, cr, probs, step_fraction, epsilon, progress, x0
+        self,
+        problem,
+        seed,
+        max_fe,
+        pop_size,
+        m,
+        cr,
+        probs,
+        step_fraction,
+        epsilon,
+        reinject_after,
+        progress,
+        x0,
     ):
         self.problem = problem
         self.seed = seed
@@ -105,6 +124,8 @@ class _GBSOCR:
         self.pop_size, self.m, self.cr, self.probs = pop_size, m, cr, probs
         self.step = step_fraction * (problem.upper - problem.lower)
         self.schedule = epsilon
+        after = None if reinject_after is None else round(reinject_after * max_fe)
+        self.reinject = Reinjection(after)
 
     def run(self) -> OptimizeResult:
         X, f, v = self.budget.evaluate(
@@ -118,7 +139,10 @@ class _GBSOCR:
             new, fn, vn = self.budget.evaluate(self._perturb(trials))
             X, f, v = one_to_one(X, f, v, new, fn, vn, eps)
             eps = self.schedule.update(eps, v, self.budget.used, self.budget.max_fe)
-        return self.budget.result(self.name, self.seed, X, f, v, final_eps=eps)
+            X, f, v = self.reinject(self.budget, X, f, v, eps)
+        return self.budget.result(
+            self.name, self.seed, X, f, v, final_eps=eps, reinjections=self.reinject.count
+        )
 
     def _recombine(self, donors: np.ndarray, gbest: np.ndarray) -> np.ndarray:
         """Table 2: each variable from the global best with probability CR, else the donor."""

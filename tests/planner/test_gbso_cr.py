@@ -1,9 +1,15 @@
+from pathlib import Path
+
 import numpy as np
 import pytest
 from uavplan.planner.optimizers import minimize
+from uavplan.planner.optimizers.base import Budget, Reinjection
 from uavplan.planner.optimizers.bso import bso_donors, fitness_groups, step_size
+from uavplan.planner.planning import seeded_minimize
 from uavplan.planner.problem import PathProblem
-from uavplan.planner.scenario import load_scenario
+from uavplan.planner.scenario import Scenario, load_scenario
+
+FIXTURES = Path(__file__).parent / "fixtures"
 
 
 class Sphere:
@@ -60,3 +66,40 @@ def test_step_shrinks_from_one_to_zero():
     assert step_size(0, 20000) == pytest.approx(1.0, abs=1e-4)
     assert step_size(10000, 20000) == pytest.approx(np.exp(-1), rel=1e-3)
     assert step_size(19999, 20000) < 1e-6
+
+
+def test_reinjection_waits_then_puts_the_lost_best_in_place_of_the_worst():
+    problem = Sphere(dim=2)
+    budget = Budget(problem, 100)
+    budget.evaluate(np.array([[0.5, 0.5]]))  # feasible, f = 0.5: the best ever
+    X = np.array([[0.0, 0.0], [-1.0, 0.0], [0.2, 0.2]])
+    f, v = problem.evaluate(X)  # all infeasible: violations 1, 2, 0.6
+    reinject = Reinjection(after=10)
+    budget.used = 20
+    assert reinject(budget, X, f, v, 0.0)[0] is X  # the wait starts now
+    budget.used = 29
+    assert reinject(budget, X, f, v, 0.0)[0] is X
+    budget.used = 30
+    Y, fy, vy = reinject(budget, X, f, v, 0.0)
+    np.testing.assert_array_equal(Y, [[0.0, 0.0], [0.5, 0.5], [0.2, 0.2]])  # the worst went
+    assert (fy[1], vy[1]) == (0.5, 0.0) and reinject.count == 1
+    np.testing.assert_array_equal(X[1], [-1.0, 0.0])  # the caller's arrays are untouched
+    # under an eps that takes in the population, its cheaper ideas beat the best: kept as is
+    late = Reinjection(after=0)
+    assert late(budget, X, f, v, 5.0)[0] is X
+    # a feasible member ends the wait; without ``after`` nothing is ever put back
+    feasible = X.copy()
+    feasible[0] = [1.0, 1.0]
+    fs, vs = problem.evaluate(feasible)
+    assert late(budget, feasible, fs, vs, 0.0)[0] is feasible
+    assert Reinjection(None)(budget, X, f, v, 0.0)[0] is X
+
+
+def test_a_seeded_run_gets_its_lost_seed_back_on_a_wall():
+    # a generated wall (benchmarks/suite/generate.py --offset 800): wall-cutting children
+    # replace every seed, and without its best path back the run regained feasibility 7 % above
+    # the best known (526.5) with a detour at the start
+    problem = PathProblem(Scenario.model_validate_json((FIXTURES / "wall-801.json").read_text()))
+    result, _ = seeded_minimize(problem, "gbso-cr", seed=1, max_fe=20000)
+    assert result.extra["reinjections"] >= 1
+    assert result.feasible and result.cost < 526.5 * 1.02
