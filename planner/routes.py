@@ -71,6 +71,7 @@ import numba
 import numpy as np
 from scipy import ndimage
 from scipy.interpolate import BSpline
+from scipy.optimize import isotonic_regression
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 from uavplan.planner.path import clamped_knots
@@ -638,14 +639,37 @@ def fit_control_points(problem, line: np.ndarray, options: RouteOptions = RouteO
         circles[:, 2] + clear,
         np.minimum(circles[:, 2], near),
     )
+    axis = _unit(problem.goal[:2] - problem.start[:2])
     for _ in range(options.repairs + 1):
-        free_xy = np.clip(np.linalg.lstsq(B[:, 1:-1], pts - ends, rcond=None)[0], lo[:2], hi[:2])
+        free_xy = np.linalg.lstsq(B[:, 1:-1], pts - ends, rcond=None)[0]
+        for _ in range(3):  # the bounds can undo the order, the order the bounds
+            free_xy = np.clip(_in_decoding_order(free_xy, axis, clear), lo[:2], hi[:2])
+        # what the bounds still undo, the decoding's own sort settles, so that the repairs
+        # below see the curve the run will decode
+        along = free_xy[:, 0] * axis[0] + free_xy[:, 1] * axis[1]
+        free_xy = free_xy[np.argsort(along, kind="stable")]
         push = _push_out(B[:, 1:-1] @ free_xy + ends, circles, floor)
         if not push.any():
             break
         pts = pts + push
     z = _altitudes(problem, free_xy, options)
     return np.column_stack([free_xy, z]).ravel()
+
+
+def _in_decoding_order(free_xy: np.ndarray, axis: np.ndarray, gap: float) -> np.ndarray:
+    """``free_xy`` moved along ``axis`` as little as possible (in the least-squares sense) so
+    that their projections on it increase, by at least ``gap / n`` each.
+
+    The problem decodes the free points in order of their projection on the start-goal axis
+    (:mod:`planner.problem`), so a fit whose points double back along it is not the curve the
+    run sees: on the generated ``metres-902`` the corridor round two artillery circles leaves
+    the start sideways and back, decoding reordered its points, and the seed cut 783 m into a
+    circle its fit kept clear of (artillery cost 22 051, and the corridor lost the choice).
+    The small gap keeps the order strict, so that rounding cannot swap two points."""
+    along = free_xy @ axis
+    step = gap / max(len(along), 1) * np.arange(len(along))
+    fixed = isotonic_regression(along - step).x + step
+    return free_xy + (fixed - along)[:, None] * axis
 
 
 def _warped_targets(line, threats, warp, uu) -> np.ndarray:
@@ -773,19 +797,21 @@ def seed_run(
     One corridor per population: the per-variable donors and crossover of BSO mix coordinates
     across individuals, and children of two routes never beat the seeds.  Each corridor's
     fitted seeds (one per warp, :func:`fit_control_points`) are evaluated (one FE each); the
-    cheapest stands for the corridor in ``stage.seeds`` and leads its population.  The
-    corridor's cost is the least among its seeds whose violation is no more than the plain
-    fit's (the first warp), and the corridor of lowest cost wins.  A budget too small for every
-    warp evaluates the first warp's only.
+    cheapest stands for the corridor in ``stage.seeds`` and leads its population, and the
+    corridor of the cheapest seed wins.  A budget too small for every warp evaluates the first
+    warp's only.
 
     Cost, not the feasibility rules: the corridors avoid the walls by construction, and a
     seed's violations are the fit's (a corner cut, a climb a little steep), which the run's
     epsilon comparison repairs; preferring a feasible seed picked long detours over the
-    cheapest corridor.  But a warp may not buy its corridor the choice with violation: on the
-    generated ``dense-401`` a corridor's seeds at warps 2 and 3 cost 692 and 637 with
-    violations of 29 and 46 (its plain seed 996 and 0.003); chosen, they refined to 833-1017,
-    against 746 for the corridor that wins now.  The choice depends on the scenario and
-    ``seed`` only, not on the algorithm that runs next.
+    cheapest corridor.  An earlier rule let a warped seed count only if it broke the
+    constraints no more than the plain fit: on the generated ``dense-401`` warped seeds cut
+    deep into no-fly zones and won.  Those cuts were the decoding's reordering of the fit's
+    points (see :func:`_in_decoding_order`); with the fit in decoding order they are gone
+    (violations 0.14 and 0.08), and the rule only kept corridors whose warped seeds break the
+    curvature limit a little from the choice (fresh sets: ``boxed-602`` 21.8 % with it, 8.8 %
+    without; ``boxed-802`` 18.1 %, 11.9 %).  The choice depends on the scenario and ``seed``
+    only, not on the algorithm that runs next.
     """
     t0 = time.perf_counter()
     stage = route_seeds(problem, options)
@@ -797,13 +823,11 @@ def seed_run(
     if not len(variants):  # a budget of one FE leaves nothing to choose a corridor with
         return Seeding(None, stage, -1, 0, time.perf_counter() - t0)
     k, w, d = variants.shape
-    f, v = (a.reshape(k, w) for a in problem.evaluate(variants.reshape(-1, d)))
+    f = problem.evaluate(variants.reshape(-1, d))[0].reshape(k, w)
     order = np.argsort(f, axis=1, kind="stable")
     stage.variants = np.take_along_axis(variants, order[..., None], axis=1)
     stage.seeds = stage.variants[:, 0].copy()
-    # a warp may not buy the corridor's place with violation: its cost counts only if it
-    # breaks no more than the plain fit does
-    f = np.where(v > v[:, :1], np.inf, f).min(axis=1)
+    f = f.min(axis=1)
     best = int(np.argmin(f))
     x0 = corridor_population(problem, stage, best, seed, copies)
     return Seeding(x0, stage, best, k * w, time.perf_counter() - t0, f)

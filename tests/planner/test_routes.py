@@ -7,11 +7,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from uavplan.planner.planning import RACE_FE, make_plan
+from uavplan.planner.planning import RACE_FE, make_plan, seeded_minimize
 from uavplan.planner.problem import TERMS, PathProblem
 from uavplan.planner.routes import (
     Grid,
     RouteOptions,
+    _in_decoding_order,
     _mean_distance,
     _warped_targets,
     _within_tube,
@@ -311,14 +312,55 @@ def test_the_corridor_population_holds_every_warp_cheapest_first_and_follows_the
     assert seed_run(problem, seed=2, max_fe=4).evaluations <= 2
 
 
-def test_a_warp_does_not_buy_its_corridor_the_choice_with_violation():
-    # a generated scenario (benchmarks/suite/generate.py --offset 400): one corridor's warped
-    # seeds cost least of all but cut deep into no-fly zones; chosen, they refined 12-36 % worse
+def test_a_fit_that_doubles_back_is_moved_into_decoding_order():
+    # axis x: projections 0, 3, 1, 4 -> the least-squares increasing ones are 0, 2, 2, 4
+    pts = np.array([[0.0, 0.0], [3.0, 1.0], [1.0, 2.0], [4.0, 3.0]])
+    moved = _in_decoding_order(pts, np.array([1.0, 0.0]), 0.0)
+    np.testing.assert_allclose(moved, [[0, 0], [2, 1], [2, 2], [4, 3]])
+    # with a gap of 0.3 the steps are 0.075 apart: 0, 1.9625, 2.0375, 4
+    moved = _in_decoding_order(pts, np.array([1.0, 0.0]), 0.3)
+    np.testing.assert_allclose(moved[:, 0], [0, 1.9625, 2.0375, 4.0])
+    # along a diagonal axis only the along-axis part moves
+    axis = np.array([1.0, 1.0]) / np.sqrt(2)
+    rng = np.random.default_rng(5)
+    pts = rng.uniform(0, 10, (12, 2))
+    moved = _in_decoding_order(pts, axis, 0.5)
+    assert np.all(np.diff(moved @ axis) > 0)
+    np.testing.assert_allclose((moved - pts) @ np.array([1.0, -1.0]), 0.0, atol=1e-12)
+
+
+def test_fitted_seeds_are_the_curves_the_run_decodes():
+    # random corridors that wander back and forth along the start-goal axis: the fit is
+    # already in the problem's decoding order, so decoding changes nothing
+    problem = PathProblem(load_scenario("paper-table3"))
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        inner = rng.uniform([50, 20], [980, 580], (6, 2))
+        line = np.vstack([problem.start[:2], inner, problem.goal[:2]])
+        for warp in (1.0, 3.0):
+            x = fit_control_points(problem, line, RouteOptions(), warp)
+            np.testing.assert_array_equal(problem.canonical(x[None])[0], x)
+
+
+def test_a_corridor_that_leaves_the_start_backwards_keeps_its_fit():
+    # a generated scenario (benchmarks/suite/generate.py --offset 900): the cheapest route runs
+    # round two artillery circles and leaves the start sideways and back along the axis.  The
+    # fit's points decoded in another order cut 783 m into a circle (artillery cost 22 051), the
+    # corridor lost the choice, and runs ended 11-126 % above the best known (17 584)
+    problem = PathProblem(Scenario.model_validate_json((FIXTURES / "metres-902.json").read_text()))
+    stage = route_seeds(problem)
+    assert problem.terms(stage.variants[0])[:, 1].min() < 5000  # artillery
+    result, seeding = seeded_minimize(problem, "gbso-cr", seed=1, max_fe=20000)
+    assert seeding.chosen == 0
+    assert result.feasible and result.cost < 17584.4 * 1.01
+
+
+def test_warped_seeds_in_decoding_order_do_not_cut_zones():
+    # a generated scenario (offset 400) whose warped seeds, decoded in another order than
+    # fitted, cut deep into no-fly zones (violations 29 and 46) and cost least of all
     problem = PathProblem(Scenario.model_validate_json((FIXTURES / "dense-401.json").read_text()))
     seeding = seed_run(problem, seed=1, max_fe=20000)
     k, w, d = seeding.stage.variants.shape
     f, v = (a.reshape(k, w) for a in problem.evaluate(seeding.stage.variants.reshape(-1, d)))
-    cheapest = int(np.argmin(f.min(axis=1)))
-    assert v[cheapest].max() > 10 * max(v[cheapest].min(), 1e-3)  # the trap is real
-    assert seeding.chosen != cheapest
-    assert v[seeding.chosen].max() == 0.0
+    assert v.max() < 1.0
+    assert seeding.chosen == int(np.argmin(f.min(axis=1))) and v[seeding.chosen, 0] == 0.0
