@@ -63,6 +63,7 @@ on); the blocked report uses scipy's.  The rest is numpy over whole arrays.
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 from dataclasses import dataclass, field
@@ -625,7 +626,7 @@ def fit_control_points(problem, line: np.ndarray, options: RouteOptions = RouteO
     threats = np.array([[t.x, t.y, t.radius] for t in (*sc.radars, *sc.artillery)]).reshape(-1, 3)
     uu = np.linspace(0.0, 1.0, max(4 * n_ctrl, 2 * len(line)))
     pts = _warped_targets(line, threats, warp, uu)
-    B = BSpline.design_matrix(uu, clamped_knots(n_ctrl, degree), degree).toarray()
+    B, solve = _basis(n_ctrl, degree, len(uu))
     ends = B[:, [0]] * problem.start[:2] + B[:, [-1]] * problem.goal[:2]
     lo, hi = problem.lower.reshape(-1, 3)[0], problem.upper.reshape(-1, 3)[0]
     circles = np.vstack([zones, threats])
@@ -641,7 +642,7 @@ def fit_control_points(problem, line: np.ndarray, options: RouteOptions = RouteO
     )
     axis = _unit(problem.goal[:2] - problem.start[:2])
     for _ in range(options.repairs + 1):
-        free_xy = np.linalg.lstsq(B[:, 1:-1], pts - ends, rcond=None)[0]
+        free_xy = solve @ (pts - ends)
         for _ in range(3):  # the bounds can undo the order, the order the bounds
             free_xy = np.clip(_in_decoding_order(free_xy, axis, clear), lo[:2], hi[:2])
         # what the bounds still undo, the decoding's own sort settles, so that the repairs
@@ -656,6 +657,18 @@ def fit_control_points(problem, line: np.ndarray, options: RouteOptions = RouteO
     return np.column_stack([free_xy, z]).ravel()
 
 
+@functools.lru_cache(maxsize=16)
+def _basis(n_ctrl: int, degree: int, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """The clamped spline's design matrix at ``n`` even parameters, and the least-squares
+    solver (pseudo-inverse) of its free columns: the same for every fit of a scenario."""
+    u = np.linspace(0.0, 1.0, n)
+    B = BSpline.design_matrix(u, clamped_knots(n_ctrl, degree), degree).toarray()
+    B.flags.writeable = False
+    solve = np.linalg.pinv(B[:, 1:-1])
+    solve.flags.writeable = False
+    return B, solve
+
+
 def _in_decoding_order(free_xy: np.ndarray, axis: np.ndarray, gap: float) -> np.ndarray:
     """``free_xy`` moved along ``axis`` as little as possible (in the least-squares sense) so
     that their projections on it increase, by at least ``gap / n`` each.
@@ -668,6 +681,8 @@ def _in_decoding_order(free_xy: np.ndarray, axis: np.ndarray, gap: float) -> np.
     The small gap keeps the order strict, so that rounding cannot swap two points."""
     along = free_xy @ axis
     step = gap / max(len(along), 1) * np.arange(len(along))
+    if np.all(np.diff(along - step) >= 0):
+        return free_xy
     fixed = isotonic_regression(along - step).x + step
     return free_xy + (fixed - along)[:, None] * axis
 
@@ -713,19 +728,15 @@ def _altitudes(problem, free_xy: np.ndarray, options: RouteOptions) -> np.ndarra
     n_ctrl = problem.n_free + 2
     degree = problem.basis.degree
     ctrl = np.vstack([problem.start[:2], free_xy, problem.goal[:2]])
-    knots = clamped_knots(n_ctrl, degree)
-    u = np.linspace(0.0, 1.0, 8 * problem.basis.samples)
-    B = BSpline.design_matrix(u, knots, degree).toarray()
+    B = _basis(n_ctrl, degree, 8 * problem.basis.samples)[0]
     xy = B @ ctrl
     t = problem.terrain
     # the terrain under the curve and one terrain cell either side of it
-    h = np.max(
-        [
-            t.height(xy[:, 0] + dx, xy[:, 1] + dy)
-            for dx in (-t.cell, 0, t.cell)
-            for dy in (-t.cell, 0, t.cell)
-        ],
-        axis=0,
+    shifts = np.array([-t.cell, 0.0, t.cell])
+    h = (
+        t.height(xy[:, 0, None, None] + shifts[:, None], xy[:, 1, None, None] + shifts[None, :])
+        .reshape(len(xy), -1)
+        .max(1)
     )
     support = B[:, 1:-1] > 0  # (samples, n_free): where each free basis function acts
     floor = np.where(support, h[:, None], -np.inf).max(0)
