@@ -134,15 +134,20 @@ class Reinjection:
     children that cut the wall replace every seed within 1000 FEs, the population spends the
     next 11 000 FEs regaining feasibility, and regains it 7 % above the best known.  Given its
     best path back, the run refines that instead.  The wait keeps the epsilon level's useful
-    excursions: on the suite's ``boxed-2`` a run whose population regained feasibility on its
-    own after 700 FEs found a route 5 % cheaper than the one it had lost (the seed's), and putting
-    the seed back at once threw that away.  It costs no FE: the best individual's cost and
-    violation are known."""
+    excursions: on the suite's ``boxed-2`` a run whose population had no feasible member from
+    its 260th to its 1360th FE regained feasibility on its own on a route 5 % cheaper than the
+    one it had lost (the seed's), and putting the seed back at once threw that away.  It costs
+    no FE: the best individual's cost and violation are known."""
 
     def __init__(self, after: int | None):
         self.after = after
         self.since: int | None = None
         self.count = 0
+
+    @classmethod
+    def after_fraction(cls, fraction: float | None, max_fe: int) -> Reinjection:
+        """Waiting ``fraction`` of ``max_fe`` FEs (None: never)."""
+        return cls(None if fraction is None else round(fraction * max_fe))
 
     def __call__(self, budget: Budget, X, f, v, eps):
         if self.after is None or budget.best_x is None:

@@ -117,8 +117,7 @@ class _GBSO:
         self.reinit_spread = reinit_spread
         self.schedule = epsilon
         self.reinits = 0
-        after = None if reinject_after is None else round(reinject_after * max_fe)
-        self.reinject = Reinjection(after)
+        self.reinject = Reinjection.after_fraction(reinject_after, max_fe)
 
     def run(self) -> OptimizeResult:
         X, f, v = self.budget.evaluate(

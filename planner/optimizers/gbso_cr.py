@@ -124,8 +124,7 @@ class _GBSOCR:
         self.pop_size, self.m, self.cr, self.probs = pop_size, m, cr, probs
         self.step = step_fraction * (problem.upper - problem.lower)
         self.schedule = epsilon
-        after = None if reinject_after is None else round(reinject_after * max_fe)
-        self.reinject = Reinjection(after)
+        self.reinject = Reinjection.after_fraction(reinject_after, max_fe)
 
     def run(self) -> OptimizeResult:
         X, f, v = self.budget.evaluate(
