@@ -117,6 +117,11 @@ class Grid:
     def wall(self) -> np.ndarray:
         return self.no_fly | self.terrain
 
+    @property
+    def side(self) -> float:
+        """The longer side of the grid, the unit of the stage's widths."""
+        return max(self.shape) * self.cell
+
     def index(self, x: float, y: float) -> tuple[int, int]:
         ny, nx = self.shape
         i = min(max(int((x - self.x0) // self.cell), 0), nx - 1)
@@ -453,10 +458,9 @@ def find_corridors(scenario, options: RouteOptions = RouteOptions()) -> RouteSta
     goal = np.array([scenario.goal.x, scenario.goal.y])
     axis = _unit(goal - start)
     graph = build_graph(grid, axis)
-    ny, nx = grid.shape
     s = np.ravel_multi_index(grid.index(*start), grid.shape)
     g = np.ravel_multi_index(grid.index(*goal), grid.shape)
-    side = max(ny, nx) * grid.cell
+    side = grid.side
     weight = graph.weight.copy()
     stage = RouteStage()
     searched = 0  # corridors found by the penalised search itself
@@ -486,8 +490,7 @@ def _add_corridor(stage: RouteStage, graph: Graph, grid: Grid, nodes, ends, opti
     line = _with_ends(grid.centres(j, i), start, goal, axis)
     if options.taut:
         line = pull_taut(line, grid)
-    side = max(grid.shape) * grid.cell
-    if any(_mean_distance(line, c) < options.duplicate * side for c in stage.corridors):
+    if any(_mean_distance(line, c) < options.duplicate * grid.side for c in stage.corridors):
         return False
     stage.corridors.append(line)
     stage.graph_costs.append(float(graph.weight[graph.edges(np.array(nodes))].sum()))
@@ -647,8 +650,7 @@ def fit_control_points(problem, line: np.ndarray, options: RouteOptions = RouteO
             free_xy = np.clip(_in_decoding_order(free_xy, axis, clear), lo[:2], hi[:2])
         # what the bounds still undo, the decoding's own sort settles, so that the repairs
         # below see the curve the run will decode
-        along = free_xy[:, 0] * axis[0] + free_xy[:, 1] * axis[1]
-        free_xy = free_xy[np.argsort(along, kind="stable")]
+        free_xy = free_xy[np.argsort(_along(free_xy, axis), kind="stable")]
         push = _push_out(B[:, 1:-1] @ free_xy + ends, circles, floor)
         if not push.any():
             break
@@ -679,12 +681,18 @@ def _in_decoding_order(free_xy: np.ndarray, axis: np.ndarray, gap: float) -> np.
     the start sideways and back, decoding reordered its points, and the seed cut 783 m into a
     circle its fit kept clear of (artillery cost 22 051, and the corridor lost the choice).
     The small gap keeps the order strict, so that rounding cannot swap two points."""
-    along = free_xy @ axis
+    along = _along(free_xy, axis)
     step = gap / max(len(along), 1) * np.arange(len(along))
     if np.all(np.diff(along - step) >= 0):
         return free_xy
     fixed = isotonic_regression(along - step).x + step
     return free_xy + (fixed - along)[:, None] * axis
+
+
+def _along(xy: np.ndarray, axis: np.ndarray) -> np.ndarray:
+    """Projections on ``axis`` computed as the decoder's sort computes them (not by a BLAS
+    product, which may round two near-equal ones the other way)."""
+    return xy[:, 0] * axis[0] + xy[:, 1] * axis[1]
 
 
 def _warped_targets(line, threats, warp, uu) -> np.ndarray:
