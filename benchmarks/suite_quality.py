@@ -53,7 +53,7 @@ def scenario_names(holdout: bool = False) -> list[str]:
     return [f"{k}-{s}" for k, s in suite(HOLDOUT_OFFSET if holdout else 0)]
 
 
-def run(name, algorithm, init, seed, max_fe, copies, cells, folder, route, seeded, race) -> dict:
+def run(name, algorithm, init, seed, max_fe, copies, cells, folder, route, seeded, race, polish):
     """One run in a worker: the best cost, violation, FEs and time (route stage included)."""
     from uavplan.planner import planning
     from uavplan.planner.problem import PathProblem
@@ -67,6 +67,7 @@ def run(name, algorithm, init, seed, max_fe, copies, cells, folder, route, seede
     if seeded:
         planning.SEEDED_OPTIONS = seeded
     planning.RACE_TIE, planning.RACE_FE = race
+    planning.POLISH_SHARE = polish
     t0 = time.perf_counter()
     r, _ = planning.seeded_minimize(problem, algorithm, seed, max_fe, init=init)
     return {
@@ -227,6 +228,7 @@ def main(argv=None) -> int:
     ap.add_argument("--cells", type=int, default=None, help="default: planning.ROUTE_OPTIONS")
     ap.add_argument("--race-tie", type=float, default=None, help="default: planning.RACE_TIE")
     ap.add_argument("--race-fe", type=int, default=None, help="default: planning.RACE_FE")
+    ap.add_argument("--polish", type=float, default=None, help="default: planning.POLISH_SHARE")
     ap.add_argument("--only", help="comma-separated scenario names")
     ap.add_argument(
         "--route",
@@ -283,6 +285,7 @@ def main(argv=None) -> int:
         names = scenario_names(args.holdout)
     folder = str(folder)
     route, seeded = _options(args.route), _options(args.seeded)
+    polish = planning.POLISH_SHARE if args.polish is None else args.polish
     race = (
         planning.RACE_TIE if args.race_tie is None else args.race_tie,
         planning.RACE_FE if args.race_fe is None else args.race_fe,
@@ -300,7 +303,7 @@ def main(argv=None) -> int:
     seeds = range(1, args.seeds + 1)
     # seed-major: an interrupted refresh has covered every scenario and spec alike
     jobs = [
-        (n, a, i, s, fe, copies, cells, folder, route, seeded, race)
+        (n, a, i, s, fe, copies, cells, folder, route, seeded, race, polish)
         for s in seeds
         for a, i in specs
         for n in names

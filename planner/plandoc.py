@@ -66,6 +66,15 @@ class RouteStage(BaseModel):
     blocked: Blocked | None = None
 
 
+class Polish(BaseModel):
+    """The polish that ends a seeded run (:mod:`planner.optimizers.polish`): its FEs (within the
+    plan's ``evaluations``) and the best path's cost and violation before it."""
+
+    evaluations: int
+    cost_before: float
+    violation_before: float
+
+
 class Violation(BaseModel):
     """One stretch of samples ``i_start..i_end`` of ``path`` breaking one constraint; ``x, y, z``
     its worst point, ``amount`` its share of the constraint's term (``planner.violations``)."""
@@ -114,6 +123,7 @@ class PlanDocument(BaseModel):
     history: list[tuple[float, float, float]]
     init: Literal["routes", "random"] = "random"
     route_stage: RouteStage | None = None
+    polish: Polish | None = None
     flown_check: FlownCheck | None = None  # None in documents written before it existed
 
     @model_validator(mode="after")

@@ -8,6 +8,7 @@ import numpy as np
 from uavplan.planner.errors import UserError
 from uavplan.planner.flown import flown_check
 from uavplan.planner.optimizers import minimize
+from uavplan.planner.optimizers.polish import polish
 from uavplan.planner.problem import CONSTRAINT_TERMS, COST_TERMS, TERMS, PathProblem
 from uavplan.planner.routes import RouteOptions, corridor_population, seed_run
 from uavplan.planner.scenario import Scenario
@@ -29,6 +30,9 @@ SEEDED_OPTIONS: dict[str, dict] = {
     "gbso-cr": {"step_fraction": 0.05, "reinject_after": 0.1},
     "gbso": {"step_fraction": 0.05, "reinject_after": 0.1},
 }
+# Seeded runs end with a polish of the best path (planner.optimizers.polish), whatever the
+# algorithm, on this share of the budget (chosen on the suite, see the README).
+POLISH_SHARE = 0.1
 
 
 INITS = ("routes", "random")
@@ -63,28 +67,55 @@ def seeded_minimize(problem, algorithm, seed, max_fe, progress=None, init="route
     if init == "random":
         return minimize(problem, algorithm, seed=seed, max_fe=max_fe, progress=progress), None
     seeding = seed_run(problem, seed, max_fe, copies=SEED_COPIES, options=ROUTE_OPTIONS)
-    # a run with no corridor to start from is the paper's random start, with its own step
-    options = SEEDED_OPTIONS.get(algorithm, {}) if seeding.x0 is not None else {}
+    # a run with no corridor to start from is the paper's random start: its own step, no polish
+    seeded = seeding.x0 is not None
+    options = SEEDED_OPTIONS.get(algorithm, {}) if seeded else {}
     _race(problem, seed, max_fe, seeding)
+    polish_fe = int(POLISH_SHARE * max_fe) if seeded else 0
+    polish_fe = polish_fe if polish_fe > 1 else 0
     used = seeding.evaluations
 
-    def shifted(done, total):
-        progress(done + used, total + used)
+    def shifted(offset):
+        return (lambda done, total: progress(done + offset, max_fe)) if progress else None
 
     result = minimize(
         problem,
         algorithm,
         seed=seed,
-        max_fe=max_fe - used,
-        progress=shifted if progress else None,
+        max_fe=max_fe - used - polish_fe,
+        progress=shifted(used),
         x0=seeding.x0,
         **options,
     )
-    result.evaluations += used
-    result.runtime_s += seeding.runtime_s
-    if len(result.history):
-        result.history = result.history + np.array([used, 0.0, 0.0])
+    _shift(result, used, seeding.runtime_s)
+    if polish_fe:
+        _polish(problem, result, seed, polish_fe, shifted(result.evaluations), seeding)
     return result, seeding
+
+
+def _shift(result, evaluations: int, runtime_s: float) -> None:
+    """Count ``evaluations`` FEs and ``runtime_s`` seconds spent before ``result``'s run in it."""
+    result.evaluations += evaluations
+    result.runtime_s += runtime_s
+    if len(result.history):
+        result.history = result.history + np.array([evaluations, 0.0, 0.0])
+
+
+def _polish(problem, result, seed, max_fe, progress, seeding) -> None:
+    """End a seeded run with :func:`planner.optimizers.polish.polish` of its best path: the
+    result takes the polished path, its FEs, time and history (the final population stays the
+    run's), and ``seeding.polish`` records what it gained."""
+    done = polish(problem, result.x, seed=seed, max_fe=max_fe, progress=progress)
+    _shift(done, result.evaluations, 0.0)
+    seeding.polish = {
+        "evaluations": done.evaluations - result.evaluations,
+        "cost_before": result.cost,
+        "violation_before": result.violation,
+    }
+    result.x, result.cost, result.violation = done.x, done.cost, done.violation
+    result.evaluations = done.evaluations
+    result.runtime_s += done.runtime_s
+    result.history = np.vstack([result.history.reshape(-1, 3), done.history])
 
 
 def _race(problem, seed, max_fe, seeding) -> None:
@@ -153,6 +184,7 @@ def plan_document(problem: PathProblem, result, seeding=None) -> dict:
         "history": thin_history(result.history).tolist(),
         "init": "random" if seeding is None else "routes",
         "route_stage": None if seeding is None else seeding.document(),
+        "polish": None if seeding is None else seeding.polish,
     }
 
 

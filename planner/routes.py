@@ -788,6 +788,7 @@ class Seeding:
     runtime_s: float
     seed_costs: np.ndarray | None = None
     raced: list[dict] | None = None
+    polish: dict | None = None  # set by planner.planning once the run is polished
 
     def document(self) -> dict:
         """The plan document's ``route_stage`` entry."""
