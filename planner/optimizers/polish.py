@@ -3,12 +3,12 @@ time (for the UAV problem, one waypoint's x, y, z), with a step that grows on su
 on failure.  Not one of the paper's algorithms: the seeded runs of :mod:`planner.planning` end
 with it.
 
-Why blocks.  At the end of a run the best path sits where every move of all D variables at once
-is worse: on the shipped scenario a (1 + 25) search that perturbs every variable gains 0.04 on
-average from GBSO-CR's result in 2000 FEs (50 seeds), while one that moves one waypoint per trial
-gains 1.5 in the same FEs.  A B-spline control point changes four spans of the curve only, so a
-one-waypoint move can shorten a bend or pull a leg out of a circle without disturbing the rest
-of the path.
+Why blocks.  At the end of a run the best path sits where almost every move of all D variables
+at once is worse: on the shipped scenario, from 18 000 FEs of seeded GBSO-CR (1021.60 on average
+over 50 seeds), 2000 FEs of a (1 + 25) search that perturbs every variable reach 1021.46, and
+2000 FEs of one that moves one waypoint per trial 1020.09.  A B-spline control point changes
+four spans of the curve only, so a one-waypoint move can shorten a bend or pull a leg out of a
+circle without disturbing the rest of the path.
 """
 
 from __future__ import annotations

@@ -65,8 +65,8 @@ def test_a_seeded_plan_ends_with_a_polish_that_gains_within_the_budget():
 
 def test_the_polish_gains_on_the_shipped_scenario_on_average():
     """Over a few seeds the polished path is clearly cheaper than the run it polishes (measured:
-    1.5 on average over 25 seeds at 20 000 FEs; a polish that perturbs every variable at once
-    gained nothing, see planner.optimizers.polish)."""
+    1.6 on average over seeds 1-25 at 20 000 FEs; a polish that perturbs every variable at once
+    gains 0.14, see planner.optimizers.polish)."""
     problem = PathProblem(load_scenario())
     gains = []
     for seed in (1, 2, 3, 4):
