@@ -10,7 +10,9 @@
 Prints, per scenario, the mean, median and worst gap ``(cost - best) / best`` over the seeds and
 how many runs are feasible, then the suite's figures: the median scenario's mean gap, the worst
 scenario mean, the worst run, runs more than 2 % / 5 % off, feasible runs.  An infeasible run
-counts as an infinite gap.
+counts as an infinite gap.  The ``arc`` columns read every run and the best-known path
+again with their samples evenly spaced by arc length (see ``report``): the paper's cost is
+the measure, this reading says how much of a gap is the parameterisation of the curve.
 
 ``benchmarks/suite/best_known.json`` holds, per scenario, the best feasible cost any run has
 reached, with who reached it and the decision vector; any run of this script that beats it
@@ -152,23 +154,36 @@ def spec_table(table: dict, names: list[str]) -> None:
         print(f"{n:14s} {best:10.2f} " + " ".join(cells))
 
 
-def report(records: list[dict], table: dict, names: list[str]) -> None:
-    print(f"{'scenario':14s} {'best':>10s} {'mean%':>7s} {'median%':>7s} {'worst%':>7s} feasible")
-    means, gaps, feasible, walls = [], [], 0, []
+def report(records: list[dict], table: dict, names: list[str], folder: str) -> None:
+    """Per scenario the mean, median and worst gap of the runs to the best-known cost, then
+    the ``arc`` columns: each run's path and the best-known path read again with their samples
+    evenly spaced by arc length (``PathProblem.even_arc_terms``), the run's gap to the best
+    path in that reading.  The paper's cost sums its threat terms over legs even in the spline
+    parameter, and a path can race through a circle on far-apart control points and pay for
+    few legs; where the paper's gap is large and the arc gap is not, the best-known path is
+    cheaper by its parameterisation, not by what it flies."""
+    print(
+        f"{'scenario':14s} {'best':>10s} {'mean%':>7s} {'median%':>7s} {'worst%':>7s} feasible"
+        f" {'arc mean%':>9s} {'arc worst%':>10s}"
+    )
+    means, gaps, feasible, walls, arc_means, arc_gaps = [], [], 0, [], [], []
     for name in names:
         rows = [r for r in records if r["name"] == name]
         best = table[name]["cost"]
         g = np.array(
             [(r["cost"] - best) / best * 100 if r["violation"] == 0 else np.inf for r in rows]
         )
+        a = _arc_gaps(rows, table[name], folder)
         ok = sum(r["violation"] == 0 for r in rows)
         feasible += ok
         means.append(g.mean())
         gaps += g.tolist()
+        arc_means.append(a.mean())
+        arc_gaps += a.tolist()
         walls += [r["wall_s"] for r in rows]
         print(
             f"{name:14s} {best:10.2f} {g.mean():7.2f} {np.median(g):7.2f} {g.max():7.2f} "
-            f"{ok}/{len(rows)}"
+            f"{ok:>3d}/{len(rows):<4d} {a.mean():9.2f} {a.max():10.2f}"
         )
     gaps = np.array(gaps)
     print(
@@ -178,6 +193,25 @@ def report(records: list[dict], table: dict, names: list[str]) -> None:
         f"scenarios with mean > 2 %: {sum(m > 2 for m in means)}/{len(means)}; "
         f"time per run (route stage included) median {np.median(walls):.2f} s"
     )
+    print(
+        f"read by even arc length, against the best-known paths read the same way: median "
+        f"scenario {np.median(arc_means):.2f} %, worst scenario mean {max(arc_means):.2f} %, "
+        f"worst run {max(arc_gaps):.2f} %"
+    )
+
+
+def _arc_gaps(rows: list[dict], entry: dict, folder: str) -> np.ndarray:
+    """The runs' gaps (%) to the best-known path, both read by even arc length (an infeasible
+    run counts as an infinite gap)."""
+    from uavplan.planner.problem import PathProblem
+    from uavplan.planner.scenario import Scenario
+
+    scenario = Scenario.model_validate_json((Path(folder) / f"{rows[0]['name']}.json").read_text())
+    problem = PathProblem(scenario)
+    X = np.array([entry["x"]] + [r["x"] for r in rows])
+    read = problem.even_arc_terms(X).sum(1)
+    ok = np.array([r["violation"] == 0 for r in rows])
+    return np.where(ok, (read[1:] - read[0]) / read[0] * 100, np.inf)
 
 
 def _scenarios_in(folder: Path, best_file: Path) -> list[str]:
@@ -320,7 +354,7 @@ def main(argv=None) -> int:
         return 0
     if args.report:
         records = json.loads(Path(args.report).read_text())
-        report(records, table, [n for n in names if n in table])
+        report(records, table, [n for n in names if n in table], folder)
         return 0
     records = []
     pool = ProcessPoolExecutor(args.workers, mp_context=get_context("spawn"))
@@ -336,11 +370,11 @@ def main(argv=None) -> int:
     if args.json:
         Path(args.json).write_text(json.dumps(records))
     if not args.best_known:
-        report(records, table, [n for n in names if n in table])
+        report(records, table, [n for n in names if n in table], folder)
     else:
         for a, i in specs:
             rows = [r for r in records if r["algorithm"] == a and r["init"] == i]
-            report(rows, table, [n for n in names if n in table])
+            report(rows, table, [n for n in names if n in table], folder)
             print(f"  ^ {a} init={i} at {fe} FEs\n")
     return 0
 

@@ -47,7 +47,8 @@ from functools import cached_property
 
 import numba
 import numpy as np
-from uavplan.planner.path import SplineBasis
+from scipy.interpolate import BSpline
+from uavplan.planner.path import SplineBasis, clamped_knots
 from uavplan.planner.scenario import Scenario
 
 TERMS = ("radar", "artillery", "length", "terrain", "curvature", "climb", "no_fly")
@@ -159,6 +160,40 @@ class PathProblem:
     def no_fly_circles(self) -> np.ndarray:
         """(K, 3) centre x, y and radius of each no-fly zone."""
         return self._no_fly
+
+    def even_arc_terms(self, X: np.ndarray, dense: int = 4096) -> np.ndarray:
+        """(P, 3) radar, artillery and length terms of each decoded curve read again with its
+        ``samples`` spaced evenly by arc length instead of evenly in the spline parameter.
+
+        The paper's threat terms are sums over legs, and the legs are even in the parameter,
+        so a curve that races through a circle on far-apart control points and idles
+        elsewhere on bunched ones pays for few legs while flying the same ground inside.  This
+        reading does not depend on how the curve is parameterised, only on its shape, so two
+        paths can be compared on what they fly.  A report, never an objective: the optimizers
+        minimise the paper's cost.  ``dense`` points per curve locate the even spacing."""
+        ctrl = self.control_points(X)
+        u = np.linspace(0.0, 1.0, dense)
+        degree = self.basis.degree
+        B = BSpline(clamped_knots(self.n_free + 2, degree), np.eye(self.n_free + 2), degree)(u)
+        pts = np.einsum("mk,pkd->pmd", B, ctrl)  # (P, dense, 3)
+        arc = np.concatenate(
+            [np.zeros((len(pts), 1)), np.cumsum(np.linalg.norm(np.diff(pts, axis=1), axis=2), 1)],
+            axis=1,
+        )
+        n = self.basis.samples
+        want = arc[:, -1:] * np.linspace(0.0, 1.0, n)
+        # one sorted search for every curve: each row's arcs shifted past the previous row's
+        shift = (arc[:, -1:] + 1.0).cumsum(0) - (arc[:, -1:] + 1.0)
+        flat = (arc + shift).ravel()
+        hi = np.clip(np.searchsorted(flat, (want + shift).ravel()), 1, flat.size - 1)
+        hi = np.maximum(hi.reshape(want.shape), np.arange(len(pts))[:, None] * dense + 1)
+        lo = hi - 1
+        w = np.clip((want + shift - flat[lo]) / np.maximum(flat[hi] - flat[lo], 1e-300), 0, 1)
+        flat_pts = pts.reshape(-1, 3)
+        pos = flat_pts[lo] * (1 - w[..., None]) + flat_pts[hi] * w[..., None]
+        zero = np.zeros_like(pos)
+        d1 = np.gradient(pos, axis=1)  # any nonzero tangent: the curvature term is not read
+        return self.sampled_terms(pos, d1, zero)[:, :3]
 
     def exposure(self, path: np.ndarray) -> dict[str, float]:
         """Length of the polyline ``path`` (samples, 3) flown inside radar and inside artillery

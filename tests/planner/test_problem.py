@@ -2,7 +2,9 @@ import math
 
 import numpy as np
 import pytest
+from scipy.interpolate import BSpline
 from uavplan.planner.errors import UserError
+from uavplan.planner.path import clamped_knots
 from uavplan.planner.problem import TERMS, PathProblem, block_max, inside_length
 from uavplan.planner.scenario import load_scenario, parse_scenario
 
@@ -230,3 +232,40 @@ def test_tile_maxima_cover_every_cell_of_ragged_edges():
                 assert tiles[j // 8, i // 8] >= h[j, i]
         for (tj, ti), top in np.ndenumerate(tiles):
             assert top == h[8 * tj : 8 * tj + 8, 8 * ti : 8 * ti + 8].max()
+
+
+def test_even_arc_reading_depends_on_the_shape_not_the_parameterisation():
+    # start (-5, 0, 1) to goal (5, 0, 1), radar at (0, 0.3) of radius 1; at 11 samples evenly
+    # spaced the legs are [-5, -4] ... [4, 5]: only [-1, 0] and [0, 1] come within 1 (at 0.3),
+    # 2 sqrt(1 - 0.09); the next ones are 1.04 away
+    doc = flat_scenario(
+        radars=[{"x": 0, "y": 0.3, "radius": 1.0}], path={"control_points": 3, "samples": 11}
+    )
+    p = PathProblem(parse_scenario(doc))
+    spread = [-2.5, 0, 1, 0, 0, 1, 2.5, 0, 1]
+    bunched = [-4.9, 0, 1, -4.8, 0, 1, -4.7, 0, 1]  # races through the circle on few legs
+    X = np.array([spread, bunched], float)
+    even = p.even_arc_terms(X)
+    assert even[:, 0] == pytest.approx([2 * math.sqrt(0.91)] * 2)
+    assert even[:, 1] == pytest.approx([0, 0])
+    assert even[:, 2] == pytest.approx([10, 10])
+    paper = p.terms(X)
+    assert paper[1, 0] < 0.65 * paper[0, 0]  # the paper's sum over legs rewards the racing
+    assert paper[:, 2] == pytest.approx([10, 10])
+
+
+def test_even_arc_reading_of_a_population_matches_a_row_by_row_resampling():
+    p = PathProblem(load_scenario("paper-table3"))
+    X = p.sample(6, np.random.default_rng(3))
+    even = p.even_arc_terms(X, dense=3000)
+    u = np.linspace(0, 1, 3000)
+    for row, x in zip(even, X, strict=True):
+        ctrl = p.control_points(x[None])[0]
+        k = len(ctrl)
+        dense = BSpline(clamped_knots(k, 3), np.eye(k), 3)(u) @ ctrl
+        arc = np.concatenate([[0], np.cumsum(np.linalg.norm(np.diff(dense, axis=0), axis=1))])
+        at = np.linspace(0, arc[-1], p.basis.samples)
+        pos = np.stack([np.interp(at, arc, dense[:, d]) for d in range(3)], -1)
+        assert terms(p, pos)["radar"] == pytest.approx(row[0])
+        assert terms(p, pos)["artillery"] == pytest.approx(row[1])
+        assert terms(p, pos)["length"] == pytest.approx(row[2])
