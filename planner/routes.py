@@ -8,15 +8,25 @@ sees every way around the obstacles at once.
 - **Graph.**  A grid of ``cells`` squares along the longer side of the bounds, 16-connected
   (the 8 neighbours and the 8 knight moves).  Edges never go backwards along the start-goal
   axis: the genotype decodes its waypoints in order along that axis (:mod:`planner.problem`),
-  so a route that doubles back cannot be represented.  Walls: cells within a no-fly zone grown
-  by ``grow`` of the longer side (0.004: on the suite 0.0035-0.005 give the same worst
-  scenario; at 0.003 and below it opens gaps too narrow for the spline, whose seeds win on
-  cost and then refine badly, 10 % off on ``dir-N-1`` at 0.0025; the holdout decided against
-  0.005, which closes the gaps between the small zones of its ``max-101``, where the best path
-  flies, 10 % cheaper than the corridors left open; at 0.01 it closed gaps the best paths of
-  two suite scenarios fly through, 32 % and 13 % cheaper than any way round), and cells whose
-  highest terrain plus the clearance is above
-  the ceiling; an edge is open when its end cells and the cells at 1/4, 1/2 and 3/4 of it are.
+  so a route that doubles back cannot be represented.  Walls: cells within a no-fly zone
+  grown by ``grow`` of the longer side (0.003), and cells whose highest terrain plus the
+  clearance is above the ceiling; an edge is open when its end cells and the cells at 1/4, 1/2
+  and 3/4 of it are.  Cells within ``soft_grow`` (0.004) of a zone but outside its wall are open
+  at a price: ``soft_cost`` (0.5) is added to their threat density, so an edge through them
+  costs 1.5 times its length.  Walls of 0.004 alone were chosen first (on the suite
+  0.0035-0.005 gave the same worst scenario; 0.0025 opens a gap on ``dir-N-1`` too narrow for
+  the spline, whose seed wins on cost and refines 10 % off, and does so with the band too; the
+  holdout decided against 0.005, which closes the gaps between the small zones of its
+  ``max-101``, where the best path flies, 10 % cheaper than the corridors left open; 0.01
+  closed gaps the best paths of two suite scenarios fly through, 32 % and 13 % cheaper than
+  any way round).  They closed the only threat-free way of the generated ``dense-1301``
+  (offset 1300): its best path (625) passes two zones and three threat circles at 0.01-4 from
+  their edges, and runs from the corridors left ended 86 % off.  Walls of 0.003 open it (3 %
+  below that best), but alone they moved the shipped scenario's corridor (1021.0 against
+  1019.7 over 25 seeds); the band keeps corridors off the zones' edges unless that costs
+  more than the price, and leaves the shipped plans as they were.  On the suite (10 seeds)
+  soft costs of 0.5, 1 and 2 give the same worst scenario (2.05 %), and ``max-1`` at 0.47,
+  0.53 and 0.56 %.
 - **Edge cost.**  ``length * (1 + threat density)``: the density is the paper's per-leg threat
   cost ``w sqrt(R^2 - d^2)`` divided by the nominal leg length ``L / (samples - 1)`` (``L`` the
   start-goal distance), with ``d`` the distance from the threat centre to the nearest point of
@@ -27,9 +37,10 @@ sees every way around the obstacles at once.
   to an earlier one is below ``duplicate`` of the longer side is dropped.
 - **Straightened.**  The penalty also bends a later corridor wherever it runs near an earlier
   one, not only where it goes another way: on the shipped scenario the fourth keeps out of the
-  second's band up to the goal and climbs to y = 552 to do so (1062.6 long).  So each
-  penalised path is searched again under the plain weights within a tube of ``tube`` of the
-  longer side around it, and the result joins the corridors too (unless it duplicates one):
+  second's band up to the goal and climbs to y = 552 to do so (1053.5 long; 1062.6 with
+  the walls of 0.004 alone).  So each penalised path is searched again under the plain
+  weights within a tube of ``tube`` of the longer side around it, and the result joins the
+  corridors too (unless it duplicates one):
   the fourth straightened is 1025.9 long, meets the goal the way the best path known does, and
   its seed wins (shipped scenario, 25 seeds: 1026.4 +- 1.35 to 1022.0 +- 1.35).  The suite
   gives the same figures with tubes of 0.04, 0.08 and 0.1 (0.06 put ``dir-NE-1`` 0.7 % worse,
@@ -88,7 +99,9 @@ PROBES = (0.25, 0.5, 0.75)  # where an edge's inner cells are checked
 class RouteOptions:
     cells: int = 200
     corridors: int = 4
-    grow: float = 0.004
+    grow: float = 0.003
+    soft_grow: float = 0.004
+    soft_cost: float = 0.5
     band: float = 0.03
     duplicate: float = 0.02
     margin: float = 0.05
@@ -160,6 +173,9 @@ def build_grid(scenario, options: RouteOptions = RouteOptions()) -> Grid:
     for end in (scenario.start, scenario.goal):  # the end cells are open: the scenario says so
         grid.terrain[grid.index(end.x, end.y)] = False
     grid.density = _threat_density(scenario, xy, options.leg_reach)
+    if options.soft_grow > options.grow and options.soft_cost > 0:
+        soft = _no_fly_walls(scenario, xy, options.soft_grow * side) & ~grid.no_fly
+        grid.density = grid.density + options.soft_cost * soft
     return grid
 
 

@@ -112,6 +112,36 @@ def test_a_defended_gap_costs_more_than_a_clear_one():
     assert abs(crossing_y(find_corridors(walled(gaps=[31.5, 6.5])).corridors[0]) - 31.5) < 3.5
 
 
+def narrow_gap_wall():
+    """The wall of ``walled`` with one gap 0.7 km wide between zone edges on the straight line
+    (y = 30.25, a row of cell centres) and one 2 km wide 24 km off it (y = 5.9)."""
+    doc = walled().model_dump(mode="json")
+    ys = [25.9 - 5 * k for k in range(7) if k != 4] + [34.6 + 5 * k for k in range(7)]
+    doc["no_fly_zones"] = [{"x": WALL_X, "y": y, "radius": 4.0} for y in ys]
+    doc["start"]["y"] = doc["goal"]["y"] = 30.25
+    return Scenario.model_validate(doc)
+
+
+def test_a_gap_narrower_than_the_soft_band_is_open_at_a_price():
+    scenario = narrow_gap_wall()
+    # the walls alone at the soft band's width close it: the way round is the far gap
+    hard = RouteOptions(grow=0.004, soft_grow=0.0, soft_cost=0.0)
+    assert abs(crossing_y(find_corridors(scenario, hard).corridors[0]) - 5.9) < 2
+    options = RouteOptions()
+    stage = find_corridors(scenario, options)
+    assert abs(crossing_y(stage.corridors[0]) - 30.25) < 0.5
+    grid = build_grid(scenario, options)
+    j, i = grid.index(WALL_X, 30.25)
+    # the gap's middle is 0.35 km from both zones: open, inside the 0.4 km band, priced
+    assert not grid.wall[j, i]
+    assert grid.density[j, i] == pytest.approx(options.soft_cost)
+    assert grid.density[j, i + 4] == 0  # 2 km on, clear of the band
+    assert grid.wall[j - 1, i] and grid.wall[j + 1, i]  # the cells either side: in the zones
+    # the straight line, 80 km, through two band cells (x = 49.75 and 50.25, 0.5 km each)
+    # at 1.5 times their length
+    assert stage.graph_costs[0] == pytest.approx(80 + 0.5 * 1.0)
+
+
 def test_seeded_plan_is_deterministic_and_reports_the_stage():
     scenario = walled(gaps=[11.5])
     a = make_plan(scenario, seed=4, max_fe=3000)
@@ -241,7 +271,7 @@ def test_the_penalised_corridors_stay_and_the_straightened_join_them():
     straightened = min(extra, key=lambda d: _mean_distance(d, fourth))
     assert _mean_distance(straightened, fourth) < 0.04 * 1000  # within the tube
     length = lambda c: np.hypot(*np.diff(c, axis=0).T).sum()  # noqa: E731
-    assert length(straightened) < length(fourth) - 30  # 1025.9 against 1062.6
+    assert length(straightened) < length(fourth) - 25  # 1025.9 against 1053.5
     assert length(straightened) < min(map(length, plain.corridors))
 
 
