@@ -8,8 +8,12 @@ metres, and reduced greedily: from each kept point the next one is the farthest 
 straight leg stays within ``tolerance_m`` (3D) of every dense sample in between, found by doubling
 the reach and then bisecting.  Because the distance to a segment is convex, the deviation between
 two dense samples exceeds the largest deviation at the samples by at most the spline's sagitta over
-one sample spacing s, s^2 / (8 R) at turn radius R (s <= tolerance / 2, and at most 100 000 samples:
-1.5 cm at R = 1 km over the 1100 km of the paper scenario).  A leg is also refused when it comes
+one sample spacing s, s^2 / (8 R) at turn radius R (s <= tolerance / 2 and s <= 12.5 m, and at
+most 100 000 samples: 1.5 cm at R = 1 km over the 1100 km of the paper scenario).  The spacing
+never grows with a coarse tolerance (``DENSE_SPACING_M``): a leg between neighbouring samples is
+taken unchecked, and with ``--tolerance 1e7`` the paper plan used to be sampled at its start and
+goal only, giving one leg 47 km deep through a no-fly zone, exported with a "max deviation" of
+0 m.  A leg is also refused when it comes
 nearer a no-fly zone than half the spline's own margin from it (half of ``min(margin, tolerance)``;
 where the spline enters the zone, deeper than the spline does), or passes lower above the terrain
 than ``uav.min_clearance`` plus half the spline's margin above it over that stretch (half of
@@ -93,11 +97,14 @@ relative frame is the one every ground station and autopilot handles alike (QGro
 whole mission shifts by the difference in ground height, so the vehicle must be armed at the
 planned home.
 
-Refusal.  :func:`export_refusal` says in one line why a plan should not be flown: it is
-infeasible, its flown spline enters a no-fly zone or passes below the terrain clearance between
-samples (its ``flown_check``, :mod:`planner.flown`; checked afresh for a document without one),
-or the flyability report given with it says not flyable.  The exporters refuse such a
-plan (:class:`ExportRefused`) unless forced, and a forced export notes the reason.
+Refusal.  :func:`export_refusal` says in one line why a plan should not be flown: its control
+points break one of the paper's constraints on its samples, its flown spline enters a no-fly zone
+or passes below the terrain clearance between samples (:mod:`planner.flown`) or leaves the
+scenario's bounds, or the flyability report given with it says not flyable.  Each is
+evaluated afresh from the control points: the document's own ``feasible``, ``constraints`` and
+``flown_check`` are what it says of itself, and an edited document could say anything.  The
+exporters refuse such a plan (:class:`ExportRefused`) unless forced, and a forced export notes
+the reason.
 
 No-fly zones become exclusion circles (``MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION``, radius in metres).
 When the reduced mission would exceed ``max_items``, the tolerance is loosened until it fits, and
@@ -136,6 +143,7 @@ DEFAULT_ACCEPTANCE_RADIUS_M = 50.0
 DEFAULT_MAX_ITEMS = 700
 TAKEOFF_MIN_PITCH_DEG = 15.0
 MAX_DENSE_SAMPLES = 100_000
+DENSE_SPACING_M = 12.5  # the widest the dense samples lie, whatever the tolerance (the default's)
 PATH_MISMATCH_LIMIT_M = 1.0
 MIN_TOLERANCE_M = 0.5
 MIN_ACCEPTANCE_RADIUS_M = 1.0
@@ -608,7 +616,7 @@ def build_mission(
     if max_items < fixed + 1:
         raise UserError(f"max_items: {max_items} leaves no room for the goal (need >= {fixed + 1})")
 
-    pts = spline_points_m(plan, tolerance / 2)
+    pts = spline_points_m(plan, min(tolerance / 2, DENSE_SPACING_M))
     checker = _LegChecker(pts, plan, tolerance)
     kept, notes = _fit_items(checker, max_items - fixed)
     notes = asked_note + notes
@@ -672,16 +680,9 @@ def written_radius(asked: float) -> tuple[float, list[str]]:
 def export_refusal(plan: PlanDocument, report: dict | None = None) -> str | None:
     """Why ``plan`` (with its flyability ``report``, when given) should not be flown, in one line;
     None when nothing speaks against it."""
-    if not plan.feasible:
-        broken = [k for k, v in plan.constraints.model_dump().items() if v > 0]
-        return (
-            f"plan: infeasible (violation {plan.violation:.3g}"
-            + (f": {', '.join(broken)}" if broken else "")
-            + ")"
-        )
-    flown = flown_refusal(plan)
-    if flown:
-        return flown
+    for reason in (constraint_refusal(plan), flown_refusal(plan), bounds_refusal(plan)):
+        if reason:
+            return reason
     if report is not None:
         flyable = report.get("flyable") if isinstance(report, dict) else None
         if not isinstance(flyable, bool):
@@ -694,21 +695,75 @@ def export_refusal(plan: PlanDocument, report: dict | None = None) -> str | None
     return None
 
 
+def constraint_refusal(plan: PlanDocument) -> str | None:
+    """The paper's constraints the plan's control points break, evaluated afresh on its samples
+    (the document's own ``feasible``, ``violation`` and ``constraints`` are not trusted: an
+    edited document that calls a weave feasible is still refused), in one line; None when none
+    is broken."""
+    from uavplan.planner.problem import CONSTRAINT_TERMS, TERMS, PathProblem
+
+    problem = PathProblem(plan.scenario)
+    ctrl = np.asarray(plan.control_points, dtype=float)[None]
+    if ctrl.shape[1] != problem.n_free + 2:
+        raise UserError(
+            f"control_points: the plan has {ctrl.shape[1]}, its scenario asks for "
+            f"{problem.n_free + 2} (path.control_points plus start and goal)"
+        )
+    terms = dict(zip(TERMS, problem.sampled_terms(*problem.basis.evaluate(ctrl))[0], strict=True))
+    broken = [k for k in CONSTRAINT_TERMS if terms[k] > 0]
+    if not broken:
+        return None
+    violation = sum(terms[k] for k in CONSTRAINT_TERMS)
+    said = "; the document says feasible" if plan.feasible else ""
+    return f"plan: infeasible (violation {violation:.3g}: {', '.join(broken)}{said})"
+
+
 def flown_refusal(plan: PlanDocument) -> str | None:
-    """The flown spline's breaches of no-fly or terrain (the plan's ``flown_check``, or a fresh
-    dense check for a document written without one), in one line; None when it keeps clear."""
+    """The flown spline's breaches of no-fly or terrain, by a fresh dense check
+    (:mod:`planner.flown`; the document's own ``flown_check`` is not trusted), in one line;
+    None when it keeps clear."""
     from uavplan.planner.flown import (  # the cost kernel: only where it is needed
         breaches,
         check_plan,
     )
 
-    check = plan.flown_check.model_dump() if plan.flown_check else check_plan(plan)
+    check = check_plan(plan)
     broken = breaches(check, plan.scenario.metres_per_unit, plan.scenario.unit)
     if not broken:
         return None
     return f"plan: its flown spline {' and '.join(broken)} between samples (raise path.samples)"
 
 
+def bounds_refusal(plan: PlanDocument) -> str | None:
+    """Where the flown spline leaves the scenario's bounds (the box the planner searches, whose
+    top is the ceiling) by more than ``planner.flown.TOLERANCE_M``, in one line; None when it
+    stays inside.  A planned path cannot (the B-spline lies in the hull of control points
+    clipped to the bounds); a hand-laid or edited one can."""
+    from uavplan.planner.flown import TOLERANCE_M
+
+    sc = plan.scenario
+    mpu = sc.metres_per_unit
+    pts = spline_points_m(plan, BOUNDS_SPACING_M) / mpu
+    out = bounds_excursion(pts, sc.bounds)
+    k, axis = np.unravel_index(int(np.argmax(out)), out.shape)
+    if out[k, axis] * mpu <= TOLERANCE_M:
+        return None
+    name = "xyz"[axis]
+    x, y, z = pts[k]
+    return (
+        f"plan: its flown spline leaves the scenario's bounds by {out[k, axis]:.3g} {sc.unit} in "
+        f"{name} at ({x:.6g}, {y:.6g}, z {z:.4g}) (bounds.{name} {list(getattr(sc.bounds, name))})"
+    )
+
+
+def bounds_excursion(points: np.ndarray, bounds) -> np.ndarray:
+    """(n, 3): how far each of ``points`` (n, 3) lies outside ``bounds`` on each axis (0
+    inside), in the points' unit."""
+    box = np.array([bounds.x, bounds.y, bounds.z], dtype=float)
+    return np.maximum(np.maximum(box[:, 0] - points, points - box[:, 1]), 0.0)
+
+
+BOUNDS_SPACING_M = 5.0
 REPORT_START_SLACK = 0.01  # of the bounds' diagonal: the validator's flight begins at the start
 
 

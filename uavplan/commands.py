@@ -23,13 +23,15 @@ def plan_command(args) -> int:
     scenario = load_scenario(args.scenario)
     if args.aircraft:
         scenario = with_aircraft_limits(scenario, args.aircraft)
+    inputs = [args.scenario] if args.scenario and Path(args.scenario).exists() else []
+    check_outputs({"--out": args.out, "--plot": args.plot}, inputs)
     with progress_bar(args.max_fe, f"{args.algorithm} seed {args.seed}") as progress:
         doc = make_plan(scenario, args.algorithm, args.seed, args.max_fe, progress, args.init)
-    write_json(doc, args.out)
-    if args.plot:
+    if args.plot:  # first: a plot that cannot be written must not leave --out replaced
         from uavplan.planner.plots import plot_plan
 
         plot_plan(doc, args.plot)
+    write_json(doc, args.out)
     print(
         f"{scenario.name}: {summary(doc)}, {doc['evaluations']} FEs in "
         f"{doc['runtime_s']:.2f} s" + (f" -> {args.out}" if args.out else ""),
@@ -88,6 +90,22 @@ def with_aircraft_limits(scenario: Scenario, aircraft: str) -> Scenario:
 def schema_command(args) -> int:
     print(json.dumps(Scenario.model_json_schema(), indent=2))
     return 0
+
+
+def check_outputs(outputs: dict[str, str | None], inputs: list[str]) -> None:
+    """Refuse, before any work, an output path that cannot be written (its folder is missing,
+    or it is a folder) or that is one of the ``inputs``: a run that fails at its end must not
+    have cost the work, and a plan written over its own scenario loses the scenario."""
+    for option, out in outputs.items():
+        if not out:
+            continue
+        target = Path(out)
+        if target.is_dir():
+            raise UserError(f"{option}: {out!r} is a folder, not a file")
+        if not target.parent.is_dir():
+            raise UserError(f"{option}: cannot write {out!r} (no folder {str(target.parent)!r})")
+        if any(target.exists() and target.samefile(src) for src in inputs):
+            raise UserError(f"{option}: {out!r} is the input file itself; choose another path")
 
 
 def write_json(doc: dict, out: str | None) -> None:

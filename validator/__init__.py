@@ -84,7 +84,14 @@ def validate_plan(
     if about is None:
         return build_report(profile, scenario, ref, log, origin.alt, conditions)
     report = build_report(
-        profile, scenario, ref, log, origin.alt, conditions, about["acceptance_radius_turns_m"]
+        profile,
+        scenario,
+        ref,
+        log,
+        origin.alt,
+        conditions,
+        about["acceptance_radius_turns_m"],
+        plan_altitude_slack_m=about["acceptance_radius_m"] / 2,
     )
     return {**report, "mission": about}
 

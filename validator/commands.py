@@ -98,10 +98,16 @@ def _summary(report: dict) -> str:
         verdict += f" (the mission, {report['mission']['waypoints']} waypoints)"
     kinds = sorted({v["limit"] for v in report["violations"]})
     e = report["errors"]
+    errors = f"cross-track max {e['cross_track_max_m']} m, altitude max {e['altitude_max_m']} m"
+    if "plan_deviation" in report:
+        off = report["plan_deviation"]
+        errors = (
+            f"off its legs {errors}; off the plan {off['cross_track_m']} m across, "
+            f"{off['altitude_m']} m in height"
+        )
     return (
         f"{report['aircraft']}: {verdict} ({report['end']}, "
-        f"{report['duration_s']:.0f} s simulated; "
-        f"cross-track max {e['cross_track_max_m']} m, altitude max {e['altitude_max_m']} m)"
+        f"{report['duration_s']:.0f} s simulated; {errors})"
         + (f"; violations: {', '.join(kinds)}" if kinds else "")
     )
 

@@ -68,6 +68,10 @@ END_ACTIONS = {
 # through it square to the last leg (where the spline's flight ends too).  ArduPlane would take
 # its end action at the goal's radius (up to 255 m short); the plan's judgement needs its end.
 GOAL_RADIUS_CAP_M = 5.0
+# How far the file's home may lie from the ground under the plan's start (the files keep
+# positions to about 0.1 m): beyond it, the mission was exported at another --origin.
+HOME_SLACK_M = 5.0
+HOME_ALT_SLACK_M = 1.0
 
 
 class MissionGuide:
@@ -124,6 +128,7 @@ def mission_route(items, plan, origin) -> tuple[np.ndarray, np.ndarray, dict]:
         raise UserError("mission: item 0 must be home in MAV_FRAME_GLOBAL (metres above MSL)")
     home = items[0]
     frame = GeoFrame.for_scenario(origin, plan.scenario)
+    _check_home(home, plan, origin, frame)
     rows, radii, end = [], [], "none"
     for k, item in enumerate(items[1:], start=1):
         if item.command in (MAV_CMD_NAV_TAKEOFF, MAV_CMD_NAV_WAYPOINT, MAV_CMD_NAV_LOITER_UNLIM):
@@ -154,6 +159,29 @@ def mission_route(items, plan, origin) -> tuple[np.ndarray, np.ndarray, dict]:
         "end_action_flown": False,
     }
     return points[keep], radii, about
+
+
+def _check_home(home, plan, origin, frame) -> None:
+    """The exporter puts home on the ground under the plan's start (``ALT + terrain(start)``
+    above MSL); a home elsewhere means the file was exported at another ``--origin`` (or is
+    another plan's), and flying it here would fly the plan shifted by the difference."""
+    sc = plan.scenario
+    mpu = sc.metres_per_unit
+    x, y = frame.to_local(home.lat, home.lon)
+    off = math.hypot(x - sc.start.x * mpu, y - sc.start.y * mpu)
+    at = f"--origin {origin.lat:g},{origin.lon:g},{origin.alt:g}"
+    if off > HOME_SLACK_M:
+        raise UserError(
+            f"mission: its home (item 0) lies {off:.0f} m from the plan's start at {at}; give "
+            "the --origin it was exported at (or the plan it was exported from)"
+        )
+    ground = origin.alt + float(sc.terrain_map.height(sc.start.x, sc.start.y)) * mpu
+    if abs(home.alt - ground) > HOME_ALT_SLACK_M:
+        raise UserError(
+            f"mission: its home (item 0) is at {home.alt:.1f} m above MSL, but the ground under "
+            f"the plan's start is at {ground:.1f} m at {at} (ALT + terrain); give the --origin "
+            "it was exported at"
+        )
 
 
 def _altitude_msl(item, home, k: int) -> float:

@@ -24,6 +24,9 @@ What the flight did (``tracking``, ``terrain``, ``clearance``, ``no_fly``, ``sta
 - ``clearance``: flown below the scenario's ``min_clearance``; ``asked`` the clearance asked,
   ``achieved`` the least flown (m).  ``clearance_min`` in the report is the least over the flight.
 - ``no_fly``: the track inside a no-fly zone; ``zone`` its index, ``achieved`` the depth (m).
+- ``bounds``: the path outside the scenario's bounds (judged on the path: a plan laid along the
+  ceiling is flown within ``tracking``'s tolerance of it); ``axis`` x, y or z, ``achieved`` how
+  far out (m).
 - ``stall``: the angle of attack within ``STALL_MARGIN_DEG`` of the stall for ``MIN_STALL_S``, or
   the flight ended stalled (airspeed or angle of attack); ``asked`` the limit, ``achieved`` the
   worst flown (deg, or m/s for an airspeed stall).
@@ -42,6 +45,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from scipy.spatial import cKDTree
+from uavplan.mission.waypoints import bounds_excursion
 from uavplan.planner.problem import inside_length
 from uavplan.validator.envelope import limits_at
 from uavplan.validator.flight import FlightLog
@@ -56,6 +61,7 @@ MIN_STALL_S = 1.0
 MIN_SATURATION_S = 0.0
 BRIDGE_S = 2.0
 RESERVE_MIN = 30.0
+BOUNDS_SLACK_M = 0.01
 TRACK_ROWS = 2000
 TURN_RATE_WINDOW_S = 1.0
 
@@ -92,14 +98,24 @@ def build_report(
     origin_alt: float,
     conditions,
     acceptance_radius_m: float = 0.0,
+    plan_altitude_slack_m: float | None = None,
 ) -> dict:
+    """The report of the flight ``log`` of ``ref``.  A mission's flight (``acceptance_radius_m``
+    its turns' largest acceptance radius) is tracked against its legs; with
+    ``plan_altitude_slack_m`` it is also judged against the plan's spline
+    (:func:`_against_plan`), and the report's ``plan_deviation`` says how far it strayed."""
     d = log.array()
     unit = scenario.metres_per_unit
     tol = tracking_tolerance(profile, acceptance_radius_m)
     found = _path_demands(profile, ref, d, origin_alt, unit)
     found += _tracking(d, ref, tol, unit)
+    deviation = None
+    if plan_altitude_slack_m is not None:
+        against, deviation = _against_plan(d, ref, tol, plan_altitude_slack_m, unit)
+        found += against
     found += _clearance(d, scenario, unit)
     found += _no_fly(d, scenario, unit)
+    found += _bounds(d, scenario, ref, unit)
     found += _stall(profile, d, log, unit)
     found += _goal(d, ref, log, tol, unit)
     energy, shortfall = _energy(profile, d, log, unit)
@@ -140,6 +156,8 @@ def build_report(
         "track": _track(d, unit),
     }
     report.update(energy)
+    if deviation is not None:
+        report["plan_deviation"] = deviation
     return report
 
 
@@ -283,6 +301,57 @@ def _tracking(d, ref, tol, unit) -> list[dict]:
     return out
 
 
+def _against_plan(d, ref: ReferencePath, tol, altitude_slack_m, unit):
+    """A mission's flight against the plan's spline, not its own legs: a mission whose
+    waypoints were moved, or that was flown at another ``--origin`` than it was exported at,
+    can track its legs perfectly and still not fly the plan.
+
+    Each flight row is compared with the spline's nearest point across (its horizontal distance)
+    and in height; the first row with the plan's start and the last with its goal, so that a
+    mission that starts late or ends short is caught too.  Tolerances: the tracking tolerance
+    across (which holds the acceptance radius of the turns) and in height plus
+    ``altitude_slack_m`` (half the largest acceptance radius, the exporter's default tolerance:
+    a leg's chord leaves a climbing spline by that much).  Returns (``tracking`` items with
+    ``against: "plan"`` and a ``goal`` item when the flight ends away from the plan's goal, the
+    largest deviations {"cross_track_m", "altitude_m"})."""
+    track = np.column_stack([d["x"], d["y"], d["z"]])
+    across, nearest = cKDTree(ref.points[:, :2]).query(track[:, :2])
+    height = track[:, 2] - ref.points[nearest, 2]
+    for row, point in ((0, ref.points[0]), (-1, ref.points[-1])):
+        across[row] = math.hypot(*(track[row, :2] - point[:2]))
+        height[row] = track[row, 2] - point[2]
+    limits = {"cross_track": tol["cross_track_m"], "altitude": tol["altitude_m"] + altitude_slack_m}
+    errors = {"cross_track": across, "altitude": np.abs(height)}
+    ratio = {axis: errors[axis] / limits[axis] for axis in limits}
+    t, found = d["t"], []
+    for i0, i1 in _stretches(t, (ratio["cross_track"] > 1) | (ratio["altitude"] > 1), 0.0):
+        worst = {axis: i0 + int(np.argmax(r[i0 : i1 + 1])) for axis, r in ratio.items()}
+        axis = max(worst, key=lambda a: ratio[a][worst[a]])
+        k = worst[axis]
+        where = ref.points[nearest[k]] if 0 < k < len(t) - 1 else ref.points[0 if k == 0 else -1]
+        item = _item("tracking", t, i0, i1, where, unit, limits[axis], errors[axis][k])
+        found.append(item | {"axis": axis, "against": "plan"})
+    if ratio["cross_track"][-1] > 1 or ratio["altitude"][-1] > 1:
+        last = len(t) - 1
+        item = _item(
+            "goal",
+            t,
+            last,
+            last,
+            ref.points[-1],
+            unit,
+            math.hypot(*limits.values()),
+            math.hypot(across[-1], height[-1]),
+        )
+        item["reason"] = (
+            f"the mission ended {across[-1]:.0f} m to the side of the plan's goal and "
+            f"{abs(height[-1]):.0f} m {'above' if height[-1] > 0 else 'below'} it"
+        )
+        found.append(item)
+    deviation = {f"{axis}_m": _r(errors[axis].max()) for axis in limits}
+    return found, deviation
+
+
 def _clearance(d, scenario, unit) -> list[dict]:
     t, clearance = d["t"], d["clearance"]
     asked = scenario.uav.min_clearance * unit
@@ -304,6 +373,29 @@ def _no_fly(d, scenario, unit) -> list[dict]:
             item["zone"] = n
             out.append(item)
     return out
+
+
+def _bounds(d, scenario, ref: ReferencePath, unit) -> list[dict]:
+    """``bounds``: where the path asks to fly outside the scenario's bounds (the airspace the
+    planner searched; its top is the ceiling) by more than ``BOUNDS_SLACK_M``; ``axis`` says
+    which, ``achieved`` how far out (m), ``flown`` how far out the flight went there.  Judged on
+    the path, not the track: a path laid along the ceiling is flown within the tracking
+    tolerance of it, which ``tracking`` judges."""
+    out_m = bounds_excursion(ref.points / unit, scenario.bounds) * unit
+    track = np.column_stack([d["x"], d["y"], d["z"]]) / unit
+    flown_m = bounds_excursion(track, scenario.bounds) * unit
+    found = []
+    for i0, i1 in _runs(ref.s, out_m.max(axis=1) > BOUNDS_SLACK_M, 0.0):
+        span = out_m[i0 : i1 + 1]
+        k, axis = np.unravel_index(int(np.argmax(span)), span.shape)
+        k += i0
+        rows = _flight_rows(d, ref.s[i0], ref.s[i1])
+        flown = float(flown_m[rows, axis].max()) if len(rows) else None
+        item = _path_item(
+            "bounds", d, ref.s, i0, i1, ref.points[k], unit, 0.0, out_m[k, axis], flown
+        )
+        found.append(item | {"axis": "xyz"[axis]})
+    return found
 
 
 def _stall(profile, d, log, unit) -> list[dict]:

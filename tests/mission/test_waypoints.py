@@ -202,6 +202,26 @@ def test_legs_never_cut_into_a_no_fly_zone_the_spline_avoids():
     assert closest >= radius - LATLON_ROUNDING_M
 
 
+def test_a_coarse_tolerance_still_keeps_every_leg_out_of_the_zones():
+    """With --tolerance 1e7 the spline used to be sampled at its start and goal only: one leg,
+    unchecked, 47 km deep through a no-fly zone, with a "max deviation" of 0 m."""
+    plan = paper_plan()
+    mission = build_mission(plan, ORIGIN, tolerance_m=1e7)
+    legs = local_m(mission.items[1:-1], plan.scenario)
+    for zone in plan.scenario.no_fly_zones:
+        centre = np.array([zone.x, zone.y]) * 1000
+        closest = min(
+            segment_distances(centre[None], a, b)[0] for a, b in zip(legs, legs[1:], strict=False)
+        )
+        assert closest >= zone.radius * 1000 - LATLON_ROUNDING_M
+    spline = spline_points_m(plan, 50.0)
+    farthest = max(
+        distance_to_polyline(np.column_stack([legs, np.zeros(len(legs))]), p)
+        for p in np.column_stack([spline[:, :2], np.zeros(len(spline))])[::20]
+    )
+    assert mission.max_deviation_m == pytest.approx(farthest, rel=0.05) and farthest > 1000
+
+
 def test_legs_keep_the_terrain_clearance_over_a_hill():
     plan = hill_plan()
     sc = plan.scenario
@@ -278,6 +298,27 @@ def test_an_infeasible_plan_is_refused_unless_forced():
     mission = export_with_mission(low, ORIGIN, "wpl", force=True)[3]
     assert mission.notes and "exported by force although plan: infeasible" in mission.notes[0]
     assert export_with_mission(paper_plan(), ORIGIN, "wpl")[3].notes == []
+
+
+def test_a_document_that_calls_itself_feasible_is_judged_on_its_control_points():
+    low = infeasible_plan()
+    clean = {k: 0.0 for k in low.constraints.model_dump()}
+    lie = low.model_copy(
+        update={"feasible": True, "violation": 0.0, "constraints": clean, "violations": []}
+    )
+    with pytest.raises(ExportRefused, match="terrain; the document says feasible"):
+        export_with_mission(lie, ORIGIN, "wpl")
+
+
+def test_a_spline_beyond_the_scenarios_bounds_is_refused_unless_forced():
+    plan = paper_plan()
+    doc = json.loads(plan.scenario.model_dump_json())
+    doc["bounds"]["z"] = [0.0, 0.3]  # a ceiling of 300 m under the path's 400 m
+    out = hand_laid_plan(parse_scenario(doc), np.array(plan.control_points[1:-1]))
+    assert out.feasible and spline_points_m(out, 1000.0)[:, 2].max() > 399.0
+    with pytest.raises(ExportRefused, match=r"leaves the scenario's bounds by 0.1 km in z"):
+        export_with_mission(out, ORIGIN, "wpl")
+    assert export_with_mission(out, ORIGIN, "wpl", force=True)[3].notes
 
 
 def test_too_few_items_is_a_clear_error():

@@ -78,6 +78,20 @@ def test_plot_name_is_checked_before_the_plan_is_written(files):
     assert r.returncode == 2 and not (files / "fresh.json").exists()
 
 
+def test_a_run_that_cannot_write_its_plot_leaves_an_existing_plan_file_alone(files):
+    (files / "precious.json").write_text('{"precious": true}')
+    r = run("plan", "--max-fe", "100", "--out", "precious.json", "--plot", "no/p.png", cwd=files)
+    assert r.returncode == 2 and "--plot" in r.stderr and "no folder" in r.stderr
+    assert (files / "precious.json").read_text() == '{"precious": true}'
+
+
+def test_a_plan_is_not_written_over_its_own_scenario(files):
+    (files / "same.json").write_text((files / "scenario.json").read_text())
+    r = run("plan", "same.json", "--max-fe", "100", "--out", "same.json", cwd=files)
+    assert r.returncode == 2 and "is the input file itself" in r.stderr
+    assert (files / "same.json").read_text() == (files / "scenario.json").read_text()
+
+
 def test_infeasible_plan_exits_1_and_still_writes_the_document(files):
     # 25 FEs are one random population: no path of it clears the shipped scenario's limits
     r = run(

@@ -115,3 +115,17 @@ def kink_km(angle_deg: float = 75.0, spacing_km: float = 0.04):
     }
     free = [[float(p[0]), float(p[1]), 0.3] for p in [*before, corner, *after]]
     return hand_plan(sc, free)
+
+
+def bulge(amplitude: float, half_width: float):
+    """Along x, swerving gently ``amplitude`` to the north (a half sine over the 4 km), in a
+    scenario whose bounds reach ``half_width`` either side of the x axis."""
+    free = [[x, amplitude * math.sin(math.pi * x / LENGTH), z] for x, _, z in _line()]
+    sc = _scenario([0, 0, Z0], [LENGTH, 0, Z0], N_FREE)
+    sc["bounds"]["y"] = [-half_width, half_width]
+    return hand_plan(sc, free)
+
+
+def level():
+    """Straight and level along x."""
+    return hand_plan(_scenario([0, 0, Z0], [LENGTH, 0, Z0], N_FREE), _line())

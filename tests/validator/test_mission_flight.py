@@ -1,13 +1,16 @@
 """Flying the exported mission file itself, leg by leg (``uavplan validate --mission``)."""
 
 import json
+import math
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 import pytest
-from uavplan.mission.geo import Origin
+from uavplan.mission.geo import GeoFrame, Origin
 from uavplan.mission.mavlink import export_mission
 from uavplan.mission.waypoints import MAV_CMD_NAV_WAYPOINT, build_mission, spline_points_m
+from uavplan.planner.errors import UserError
 from uavplan.planner.plandoc import parse_plan
 from uavplan.planner.planning import make_plan
 from uavplan.planner.scenario import load_scenario
@@ -208,3 +211,64 @@ def test_a_large_goal_radius_does_not_end_the_flight_short_of_the_goal():
     turns = mission["acceptance_radius_turns_m"]
     assert turns < 255.0
     assert report["tolerance"]["cross_track_m"] == pytest.approx(spline_tol + turns, abs=0.01)
+
+
+def _moved(plan, items, which, dx=0.0, dy=0.0, dz=0.0):
+    """``items`` with those at indices ``which`` moved by (dx, dy) metres and dz in height."""
+    frame = GeoFrame.for_scenario(ORIGIN, plan.scenario)
+    out = list(items)
+    for k in which:
+        x, y = frame.to_local(items[k].lat, items[k].lon)
+        lat, lon = frame.to_geodetic(x + dx, y + dy)
+        out[k] = replace(items[k], lat=float(lat), lon=float(lon), alt=items[k].alt + dz)
+    return out
+
+
+def _against_plan(report):
+    return [v for v in report["violations"] if v.get("against") == "plan"]
+
+
+def test_a_mission_edited_away_from_its_plan_is_not_flyable_where_it_strays():
+    """A mission flies its own legs; a goal moved 2 km, or a waypoint lowered 200 m, is flown
+    as faithfully as the export, and used to pass.  The flight is judged against the plan's
+    spline too: the export is flyable, each edit is not, named where it strays."""
+    plan = handmade.turn(800.0)
+    items = build_mission(plan, ORIGIN).items
+    report = validate_plan(plan, "c172x", origin=ORIGIN, mission=items)
+    assert report["flyable"], report["violations"]
+    assert report["plan_deviation"]["cross_track_m"] < 30.0
+    goal = [k for k, it in enumerate(items) if k > 1 and _at(it, items[-1])]
+    away = validate_plan(plan, "c172x", origin=ORIGIN, mission=_moved(plan, items, goal, 2000.0))
+    assert not away["flyable"]
+    (strays,) = _against_plan(away)
+    assert strays["axis"] == "cross_track" and strays["achieved"] == pytest.approx(2000, abs=50)
+    assert [v["reason"] for v in away["violations"] if v["limit"] == "goal"]
+    middle = 2 + (len(items) - 3) // 2
+    assert items[middle].command == MAV_CMD_NAV_WAYPOINT and middle not in goal
+    low = validate_plan(
+        plan, "c172x", origin=ORIGIN, mission=_moved(plan, items, [middle], dz=-200)
+    )
+    (dips,) = _against_plan(low)
+    x, y = GeoFrame.for_scenario(ORIGIN, plan.scenario).to_local(
+        items[middle].lat, items[middle].lon
+    )
+    # the c172x does not dive the whole 200 m between neighbouring waypoints; what it flew is
+    # named, well beyond the tolerance
+    assert dips["axis"] == "altitude" and 100.0 < dips["achieved"] <= 200.5
+    assert dips["achieved"] > 2 * dips["asked"]
+    assert math.hypot(dips["x"] - x, dips["y"] - y) < 100.0
+
+
+def _at(item, other) -> bool:
+    return (item.lat, item.lon) == (other.lat, other.lon)
+
+
+def test_a_mission_flown_at_another_origin_than_its_own_is_refused():
+    plan = handmade.turn(800.0)
+    items = build_mission(plan, ORIGIN).items
+    for origin, what in (
+        (Origin(ORIGIN.lat + 0.02, ORIGIN.lon, ORIGIN.alt), r"22\d\d m from the plan.s start"),
+        (Origin(ORIGIN.lat, ORIGIN.lon, ORIGIN.alt - 200.0), "but the ground under"),
+    ):
+        with pytest.raises(UserError, match=f"mission: its home \\(item 0\\) .*{what}.*--origin"):
+            validate_plan(plan, "c172x", origin=origin, mission=items)

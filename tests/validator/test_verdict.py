@@ -226,3 +226,19 @@ def _fly_profile(plan, profile):
     clearance = _clearance_function(sc.terrain_map, 1.0)
     log = fly(profile, ref, GeoFrame.for_scenario(DEFAULT_ORIGIN, sc), clearance)
     return build_report(profile, sc, ref, log, 0.0, STILL_AIR)
+
+
+def test_a_path_beyond_the_scenarios_bounds_is_bounds_where_it_leaves_them():
+    """The planner's paths stay in their bounds (control points clipped to them); a hand-laid
+    one that swerves 600 m north across a bound at y = 300 is named there, however easily the
+    aircraft flies it, and its twin inside the bounds is flyable."""
+    plan = handmade.bulge(600.0, 300.0)
+    path = ReferencePath(np.asarray(plan.control_points))
+    beyond = path.points[:, 1].max() - 300.0
+    assert plan.feasible and beyond > 100.0
+    report = validate_plan(plan, AIRCRAFT)
+    assert kinds(report) == ["bounds"]
+    (out,) = only(report, "bounds")
+    assert out["axis"] == "y" and out["achieved"] == pytest.approx(beyond, abs=0.05)
+    assert out["x"] == pytest.approx(2000.0, abs=50.0) and out["flown"] > 0.9 * beyond
+    assert validate_plan(handmade.bulge(600.0, 1000.0), AIRCRAFT)["flyable"]
