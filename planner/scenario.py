@@ -195,16 +195,24 @@ class Scenario(_Model):
                 raise ValueError(f"{name}: ({p.x}, {p.y}) lies inside no_fly_zones[{k}]")
 
 
+MAX_ERRORS_SHOWN = 5
+
+
 def format_validation_error(err: ValidationError) -> str:
-    """One clause per problem, each naming its field, e.g. ``radars.0.radius: ...``."""
+    """One clause per problem, each naming its field, e.g. ``radars.0.radius: ...``; after
+    ``MAX_ERRORS_SHOWN`` of them, how many more (a grid of strings gave one per cell: a line of
+    328 KB)."""
     parts = []
-    for e in err.errors():
+    errors = err.errors()
+    for e in errors[:MAX_ERRORS_SHOWN]:
         loc = list(e["loc"])
         if loc[:1] == ["terrain"] and len(loc) > 1 and loc[1] in ("peaks", "grid"):
             del loc[1]  # the discriminator tag, not a field
         where = ".".join(str(p) for p in loc)
         msg = e["msg"].removeprefix("Value error, ")
         parts.append(f"{where}: {msg}" if where else msg)
+    if len(errors) > MAX_ERRORS_SHOWN:
+        parts.append(f"and {len(errors) - MAX_ERRORS_SHOWN} more errors")
     return "; ".join(parts)
 
 

@@ -65,7 +65,13 @@ def field_errors(errors, prefix: tuple = ()) -> list[dict]:
     return out
 
 
+MAX_ERRORS = 20  # a terrain grid of strings gave one error per cell: a body of 718 KB
+
+
 def validation_response(errors: list[dict]) -> JSONResponse:
+    if len(errors) > MAX_ERRORS:
+        more = {"loc": ["body"], "msg": f"and {len(errors) - MAX_ERRORS} more errors"}
+        errors = [*errors[:MAX_ERRORS], more | {"type": "too_many_errors"}]
     return JSONResponse({"detail": errors}, status_code=422)
 
 

@@ -113,3 +113,19 @@ def test_ends_one_cell_apart_are_a_mission():
     assert parse_scenario(
         flat_scenario(path={"threat_distance": "sample"})
     ).path.threat_distance == ("sample")
+
+
+def test_many_bad_cells_make_one_short_error():
+    doc = json.loads(load_scenario().model_dump_json())
+    doc["terrain"] = {
+        "type": "grid",
+        "cell": 10.0,
+        "origin": [0.0, 0.0],
+        "heights": [["x"] * 60] * 100,
+    }
+    with pytest.raises(UserError) as err:
+        parse_scenario(doc)
+    text = str(err.value)
+    assert (
+        len(text) < 1000 and text.count("terrain.heights") == 5 and "and 5995 more errors" in text
+    )

@@ -145,3 +145,14 @@ def test_empty_api_key_is_a_start_up_error(tmp_path):
         pass
     log = next(tmp_path.glob("server-*.log")).read_text()
     assert "UAVPLAN_API_KEY: is empty" in log and "Traceback" not in log
+
+
+def test_a_grid_of_strings_is_refused_in_a_short_body(client, paper_scenario):
+    scenario = copy.deepcopy(paper_scenario)
+    rows = [["x"] * 60 for _ in range(100)]  # 6000 bad cells: one error each
+    scenario["terrain"] = {"type": "grid", "cell": 10.0, "origin": [0.0, 0.0], "heights": rows}
+    r = client.post("/plan", json={"scenario": scenario})
+    assert r.status_code == 422 and len(r.content) < 10_000
+    detail = r.json()["detail"]
+    assert detail[0]["loc"][:3] == ["body", "scenario", "terrain"]
+    assert detail[-1]["msg"].startswith("and ") and detail[-1]["msg"].endswith(" more errors")
