@@ -309,9 +309,29 @@ def _read_wpl(path: Path) -> list[MissionItem]:
     ]
 
 
+def _uavplan_document(doc) -> str | None:
+    """What kind of uavplan document ``doc`` is (plan document, scenario, flyability report),
+    or None: given where a mission file belongs, it deserves its own name."""
+    if not isinstance(doc, dict):
+        return None
+    if "control_points" in doc and "scenario" in doc:
+        return "plan document"
+    if "bounds" in doc and "start" in doc and "goal" in doc:
+        return "scenario"
+    if "flyable" in doc and "violations" in doc:
+        return "flyability report"
+    return None
+
+
 def _read_plan(text: str, path: Path) -> dict[str, list[MissionItem]]:
     try:
         doc = json.loads(text)
+        kind = _uavplan_document(doc)
+        if kind:
+            raise UserError(
+                f"file: {path} is a uavplan {kind}, not a mission file (.waypoints or .plan; "
+                "uavplan export writes one)"
+            )
         if doc.get("fileType") != "Plan":
             raise UserError(f"file: {path} has fileType {doc.get('fileType')!r}, not 'Plan'")
         mission = doc["mission"]

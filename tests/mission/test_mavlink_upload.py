@@ -213,3 +213,14 @@ def test_mavproxy_loads_our_waypoints_file_into_the_vehicle(tmp_path):
         assert f"Loaded {len(expected)} waypoints" in output
         assert (0, 0) in vehicle.acks_sent
         same_items(expected, stored(vehicle))
+
+
+def test_a_plan_document_or_scenario_given_as_a_mission_file_is_named(tmp_path):
+    plan = tmp_path / "plan.json"
+    plan.write_text(paper_plan().model_dump_json())
+    with pytest.raises(UserError, match="is a uavplan plan document, not a mission file"):
+        read_mission_file(plan)
+    scenario = tmp_path / "scenario.json"
+    scenario.write_text(paper_plan().scenario.model_dump_json())
+    with pytest.raises(UserError, match="is a uavplan scenario, not a mission file"):
+        read_mission_file(scenario)
