@@ -41,7 +41,6 @@ from uavplan.planner.violations import worst_point_on_leg
 DENSE_FACTOR = 10
 MAX_DENSE = 100_000
 TOLERANCE_M = 0.01
-_CHUNK = 2_000_000  # dense points x polyline segments per block of the deviation search
 
 
 def dense_count(problem: PathProblem, ctrl: np.ndarray) -> int:
@@ -134,17 +133,24 @@ def _terrain_depth(problem: PathProblem, dense: np.ndarray):
     return float(depth[leg]), point.tolist()
 
 
-def max_deviation(curve: np.ndarray, polyline: np.ndarray) -> float:
-    """Largest horizontal distance from the points ``curve`` (M, 2) to the polyline (S, 2)."""
-    a, s = polyline[:-1], np.diff(polyline, axis=0)
-    q = (s * s).sum(1)
-    worst = 0.0
-    step = max(1, _CHUNK // max(len(a), 1))
-    for lo in range(0, len(curve), step):
-        rel = curve[lo : lo + step, None] - a[None]  # (m, segments, 2)
-        with np.errstate(invalid="ignore", divide="ignore"):
-            t = np.where(q > 0, (rel * s).sum(-1) / q, 0.0)
-        t = np.clip(t, 0.0, 1.0)
-        d2 = ((rel - t[..., None] * s) ** 2).sum(-1).min(axis=1)
-        worst = max(worst, float(np.sqrt(d2.max())))
-    return worst
+def max_deviation(curve: np.ndarray, polyline: np.ndarray, window: int = 3) -> float:
+    """Largest horizontal distance from the points ``curve`` (M, 2) to their own stretch of
+    the polyline (S, 2): both are uniform in the spline parameter, so each point is measured to
+    the segment whose parameter interval holds it and to ``window`` segments either side.
+
+    The distance to the whole polyline cost M x S pairs: 19 s of a 24 s plan with
+    ``path.samples`` 5000.  It differs only where another stretch of the path comes nearer
+    than the point's own, which is no measure of how far the flown path strays from the
+    judged one there."""
+    segments = len(polyline) - 1
+    if segments < 1:
+        return 0.0
+    own = np.minimum((np.linspace(0.0, 1.0, len(curve)) * segments).astype(int), segments - 1)
+    k = np.clip(own[:, None] + np.arange(-window, window + 1), 0, segments - 1)  # (M, 2w + 1)
+    a, s = polyline[:-1][k], np.diff(polyline, axis=0)[k]
+    rel = curve[:, None] - a
+    q = (s * s).sum(-1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        t = np.clip(np.where(q > 0, (rel * s).sum(-1) / q, 0.0), 0.0, 1.0)
+    d2 = ((rel - t[..., None] * s) ** 2).sum(-1).min(axis=1)
+    return float(np.sqrt(d2.max()))

@@ -157,9 +157,9 @@ def flown_warning(doc: dict) -> str:
     breaks = flown_breaches(doc)
     if not breaks:
         return ""
-    return (
-        f"; WARNING: the flown spline {' and '.join(breaks)} between samples (raise path.samples)"
-    )
+    # more samples help only a path whose samples keep clear: an infeasible one breaks at them
+    hint = " (raise path.samples)" if doc["feasible"] else ""
+    return f"; WARNING: the flown spline {' and '.join(breaks)} between samples{hint}"
 
 
 def flown_breaches(doc: dict) -> list[str]:

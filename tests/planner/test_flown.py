@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 from uavplan.mission.mavlink import export_with_mission
 from uavplan.mission.waypoints import ExportRefused
-from uavplan.planner.flown import breaches, flown_check
+from uavplan.planner.flown import breaches, flown_check, max_deviation
+from uavplan.planner.path import SplineBasis
 from uavplan.planner.plandoc import flown_feasible, parse_plan, summary
 from uavplan.planner.problem import PathProblem
 from uavplan.planner.scenario import load_scenario, parse_scenario
@@ -182,3 +183,19 @@ def test_cli_export_refuses_the_arch_in_one_line(tmp_path):
     run = _cli("export", str(plan_file), "--origin", "47,8,400", "--out", str(out), "--force")
     assert run.returncode == 0, run.stderr
     assert out.read_text().startswith("QGC WPL 110")
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_deviation_to_the_own_stretch_is_the_deviation_to_the_whole_polyline(seed):
+    """For a path that never comes back near itself (control points in order along x) the
+    windowed measure equals the distance to every segment, computed pair by pair."""
+    rng = np.random.default_rng(seed)
+    n = 12
+    ctrl = np.column_stack([np.sort(rng.uniform(0, 100, n)), rng.uniform(0, 30, n)])
+    curve = SplineBasis.build(n, 400).values @ ctrl
+    polyline = SplineBasis.build(n, 17).values @ ctrl
+    a, s = polyline[:-1], np.diff(polyline, axis=0)
+    rel = curve[:, None] - a
+    t = np.clip((rel * s).sum(-1) / (s * s).sum(-1), 0, 1)
+    brute = np.sqrt(((rel - t[..., None] * s) ** 2).sum(-1).min(1).max())
+    assert max_deviation(curve, polyline) == pytest.approx(brute, rel=1e-12)
