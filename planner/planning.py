@@ -129,11 +129,18 @@ def _race(problem, seed, max_fe, seeding) -> None:
 
     Seeds a few per cent apart are no guide to where their corridors lead: on the shipped
     scenario the two cheapest seeds fitted by plain arc length (warp 1 only) cost 1128.0 and
-    1131.6, and refine to 1116 and 1025."""
+    1131.6, and refine to 1116 and 1025.  The tangent corridor (``stage.tangent``, a way
+    through gaps the grid did not see) always races: on the generated ``defended-1502`` its
+    first fit cost 670.7 against the grid corridor's 645.0, and refined to 577-581 against
+    639."""
     costs = seeding.seed_costs
     if costs is None:
         return
-    contenders = np.flatnonzero(costs <= costs.min() * (1 + RACE_TIE))
+    near = costs <= costs.min() * (1 + RACE_TIE)
+    tangent = seeding.stage.tangent
+    if tangent is not None:  # a way the grid did not see: its fit is no guide (see below)
+        near[tangent] = True
+    contenders = np.flatnonzero(near)
     contenders = contenders[np.argsort(costs[contenders], kind="stable")]
     if len(contenders) < 2 or len(contenders) * RACE_FE > (max_fe - seeding.evaluations) // 2:
         return

@@ -48,6 +48,20 @@ sees every way around the obstacles at once.
   second corridor against the straightened one and takes the second in 4 of 25 runs (1023.3),
   so 0.04 is kept.  The holdout and the fresh sets of offsets 200-500 gave the same worst
   scenarios (within 0.03 points), offset 600 a better one (22.08 % to 20.80 %).
+- **Tangent corridor.**  The grid cannot see a passage narrower than its walls and cells:
+  on the generated ``defended-1502`` (offset 1500, drawn after every choice above) the best
+  path known (578) runs threat-free between a no-fly zone and two threat circles through a gap
+  of 1.3 km, where the walls grow zones by 3 km and cells are 5 km, and every run ended 10.5 %
+  off round the far end of the wall.  So the shortest path around every no-fly zone and threat
+  circle (:mod:`planner.tangents`, exact among circles) joins the corridors when it is more
+  than ``tangent_gain`` (5 %) shorter than the cheapest corridor's graph cost, runs forwards
+  and crosses no terrain wall (:func:`_add_tangent_corridor`).  The grid's own overhead (its
+  16 directions and its walls) makes its cheapest corridor 0.7-4.2 % dearer than that path on
+  19 of the 20 suite scenarios where it exists, so 5 % only admits a way the grid did not see:
+  on the suite that is ``dir-N-1`` alone (its corridors cost 2.4 times the path's length), on
+  the shipped scenario none (3.2 %).  Its seed also races whatever its cost
+  (``planner.planning._race``).  Its fit may come as near a zone as the path itself does
+  (``clear`` would push it out of a 1.3 km gap into the threats: seed 670.7, and 635.1 so).
 - **Taut.**  Each corridor's cell path is pulled taut (:func:`pull_taut`): straight shortcuts
   that cross no wall cell and cost no more under the same model replace zigzags of the grid's
   16 directions, which next to a threat dip into it.
@@ -55,7 +69,8 @@ sees every way around the obstacles at once.
   B-spline (start and goal fixed), at the corridor's arc-length parameters, and again with the
   curve covering ``warps`` times the ground per unit of parameter inside threat circles (so its
   samples cross them in fewer, longer legs, as GBSO-CR's refined paths do).  Where the fitted
-  curve comes within ``clear`` of the longer side of a no-fly zone's edge, or goes deeper into a
+  curve comes within ``clear`` of the longer side of a no-fly zone's edge (or nearer than the
+  corridor comes there, for the tangent corridor's narrow gaps), or goes deeper into a
   threat circle than the corridor goes there, its target points there are moved out by the
   shortfall and the fit is made again (up to ``repairs`` times: 20, chosen on the suite, where 8
   and 12 left ``boxed-2`` 2.1 % off, 20 1.8 % and 40 2.0 % with a worse worst run), so that
@@ -87,6 +102,7 @@ from scipy.optimize import isotonic_regression
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 from uavplan.planner.path import clamped_knots
+from uavplan.planner.tangents import tangent_path
 
 OFFSETS = np.array(  # (di, dj): steps in x, y
     [(1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (1, -1), (-1, 1), (-1, -1)]
@@ -112,6 +128,8 @@ class RouteOptions:
     taut: bool = True
     warps: tuple[float, ...] = (1.0, 2.0, 3.0)
     tube: float = 0.04
+    tangent_circles: int = 60
+    tangent_gain: float = 0.05
 
 
 @dataclass
@@ -156,6 +174,7 @@ class RouteStage:
     seeds: np.ndarray | None = None
     variants: np.ndarray | None = None
     blocked: dict | None = None
+    tangent: int | None = None  # the index of the tangent corridor, when there is one
 
 
 def build_grid(scenario, options: RouteOptions = RouteOptions()) -> Grid:
@@ -495,7 +514,59 @@ def find_corridors(scenario, options: RouteOptions = RouteOptions()) -> RouteSta
         weight = np.where(band[graph.src], 2 * weight, weight)
     if not stage.corridors:
         stage.blocked = blocked_report(scenario, grid, graph, s, axis)
+    elif options.tangent_circles:
+        _add_tangent_corridor(stage, scenario, grid, (start, goal, axis), options)
     return stage
+
+
+TANGENT_INFLATE = 1e-4  # of the longer side: how far off the circles the tangent path runs
+
+
+def _add_tangent_corridor(stage: RouteStage, scenario, grid: Grid, ends, options) -> None:
+    """Append the shortest path around every no-fly zone and threat circle
+    (:func:`planner.tangents.tangent_path`) as a corridor, when it is shorter than the cheapest
+    corridor's graph cost (else its seed could not win: it costs at least its length), runs
+    forwards along the start-goal axis (the genotype's order) and crosses no terrain wall.  It
+    may follow a corridor already found: on ``defended-1502`` the grid's second corridor takes
+    the same gap, 7 km from it on average, through the threats (graph cost 951 against 572).
+    Threat circles that hold the start or the goal are left out, and a
+    scenario with more than ``tangent_circles`` circles gets none (the graph grows as the
+    square of them)."""
+    start, goal, axis = ends
+    items = (*scenario.no_fly_zones, *scenario.radars, *scenario.artillery)
+    circles = np.array([[c.x, c.y, c.radius] for c in items], dtype=float).reshape(-1, 3)
+    holds = np.zeros(len(circles), bool)
+    for end in (start, goal):
+        holds |= np.hypot(*(circles[:, :2] - end).T) <= circles[:, 2]
+    circles = circles[~holds]
+    if len(circles) > options.tangent_circles:
+        return
+    line = tangent_path(start, goal, circles, TANGENT_INFLATE * grid.side)
+    if line is None:
+        return
+    length = float(np.hypot(*np.diff(line, axis=0).T).sum())
+    if length * (1 + options.tangent_gain) >= min(stage.graph_costs):
+        return
+    if not _forward_and_open(line, grid, axis):
+        return
+    stage.tangent = len(stage.corridors)
+    stage.corridors.append(line)
+    stage.graph_costs.append(length)
+
+
+def _forward_and_open(line: np.ndarray, grid: Grid, axis: np.ndarray) -> bool:
+    """Whether ``line`` never runs back along ``axis`` by more than a cell and crosses no
+    terrain wall (read every quarter cell)."""
+    if (np.diff(line @ axis) < -grid.cell).any():
+        return False
+    steps = np.hypot(*np.diff(line, axis=0).T)
+    s = np.r_[0.0, np.cumsum(steps)]
+    at = np.arange(0.0, s[-1], grid.cell / 4)
+    xy = np.column_stack([np.interp(at, s, line[:, 0]), np.interp(at, s, line[:, 1])])
+    ny, nx = grid.shape
+    i = np.clip(((xy[:, 0] - grid.x0) // grid.cell).astype(int), 0, nx - 1)
+    j = np.clip(((xy[:, 1] - grid.y0) // grid.cell).astype(int), 0, ny - 1)
+    return not grid.terrain[j, i].any()
 
 
 def _add_corridor(stage: RouteStage, graph: Graph, grid: Grid, nodes, ends, options) -> bool:
@@ -554,7 +625,34 @@ def blocked_report(scenario, grid: Grid, graph: Graph, s: int, axis: np.ndarray)
         f"no feasible path: {walls} close every way forward to the goal; the furthest "
         f"reachable point towards it is near ({x:.6g}, {y:.6g}) {scenario.unit}"
     )
+    enclosed = _enclosed_end(scenario, grid)
+    if enclosed:
+        end, (x, y) = enclosed
+        message = (
+            f"no feasible path: {walls} enclose the {end} at ({x:.6g}, {y:.6g}) "
+            f"{scenario.unit}; no way leads to it from any side"
+        )
     return {"constraint": constraint, "x": x, "y": y, "message": message}
+
+
+def _enclosed_end(scenario, grid: Grid):
+    """``(name, (x, y))`` of the start or the goal when the walls ring it in: its open cells,
+    joined in every direction, neither reach the other end nor the edge of the bounds.  None
+    otherwise: a wall from edge to edge cuts the map in two rather than enclosing an end, and
+    ends that share open ground are kept apart only by the forward-only edges."""
+    labels, _ = ndimage.label(~grid.wall, structure=np.ones((3, 3)))
+    edge = set(np.unique(np.r_[labels[0], labels[-1], labels[:, 0], labels[:, -1]]).tolist())
+    ends = {
+        "goal": (scenario.goal.x, scenario.goal.y),
+        "start": (scenario.start.x, scenario.start.y),
+    }
+    label = {name: int(labels[grid.index(*xy)]) for name, xy in ends.items()}
+    if label["start"] == label["goal"] != 0:
+        return None
+    for name, xy in ends.items():
+        if label[name] == 0 or label[name] not in edge:
+            return name, xy
+    return None
 
 
 def pull_taut(line: np.ndarray, grid: Grid) -> np.ndarray:
@@ -651,12 +749,14 @@ def fit_control_points(problem, line: np.ndarray, options: RouteOptions = RouteO
     circles = np.vstack([zones, threats])
     b = sc.bounds
     clear = options.clear * max(b.x[1] - b.x[0], b.y[1] - b.y[0])
-    # how near each target point may come to each centre: a zone's radius plus ``clear``; a
-    # threat's radius, or as near as the corridor itself comes where it enters the circle
+    # how near each target point may come to each centre: a zone's radius plus ``clear``, or
+    # as near as the corridor itself comes there (the tangent corridor runs through gaps
+    # narrower than ``clear``); a threat's radius, or as near as the corridor itself comes
+    # where it enters the circle
     near = np.hypot(*(pts[:, None] - circles[:, :2]).transpose(2, 0, 1))
     floor = np.where(
         np.arange(len(circles)) < len(zones),
-        circles[:, 2] + clear,
+        np.minimum(circles[:, 2] + clear, np.maximum(near, circles[:, 2])),
         np.minimum(circles[:, 2], near),
     )
     axis = _unit(problem.goal[:2] - problem.start[:2])

@@ -1,12 +1,15 @@
 """The route stage: corridors on the coarse graph, their fit, and seeded planning."""
 
 import json
+import math
 import subprocess
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 import pytest
+from uavplan.planner import planning
 from uavplan.planner.planning import RACE_FE, make_plan, seeded_minimize
 from uavplan.planner.problem import TERMS, PathProblem
 from uavplan.planner.routes import (
@@ -82,6 +85,20 @@ def test_refuses_a_closed_wall_naming_the_constraint_and_where():
     blocked = stage.blocked
     assert blocked["constraint"] == "no_fly"
     assert 40 < blocked["x"] < WALL_X and "no-fly zones" in blocked["message"]
+
+
+def test_a_goal_ringed_by_zones_is_named_enclosed_at_the_goal():
+    doc = walled(gaps=(31.5,)).model_dump(mode="json")
+    ring = np.radians(np.arange(0, 360, 30))
+    doc["no_fly_zones"] = [
+        {"x": 90 + 6 * math.cos(a), "y": 30 + 6 * math.sin(a), "radius": 2.0} for a in ring
+    ]
+    stage = find_corridors(Scenario.model_validate(doc))
+    blocked = stage.blocked
+    assert blocked["constraint"] == "no_fly" and (blocked["x"], blocked["y"]) == (90, 30)
+    assert "enclose the goal at (90, 30) km" in blocked["message"]
+    # a wall from edge to edge encloses neither end
+    assert "enclose" not in find_corridors(walled()).blocked["message"]
 
 
 def test_terrain_above_the_ceiling_is_a_wall():
@@ -394,3 +411,28 @@ def test_warped_seeds_in_decoding_order_do_not_cut_zones():
     f, v = (a.reshape(k, w) for a in problem.evaluate(seeding.stage.variants.reshape(-1, d)))
     assert v.max() < 1.0
     assert seeding.chosen == int(np.argmin(f.min(axis=1))) and v[seeding.chosen, 0] == 0.0
+
+
+def test_a_threat_free_gap_narrower_than_the_grid_is_found_by_the_tangent_corridor(monkeypatch):
+    # a generated scenario (benchmarks/suite/generate.py --offset 1500): the best path known
+    # (578.1, GBSO at 200 000 FEs) flies threat-free between a no-fly zone and two threat
+    # circles through a gap of 1.3 km; the grid's walls and 5 km cells close it, and every run
+    # from the grid's corridors ended round the far end of the wall, 10.5 % off
+    scenario = Scenario.model_validate_json((FIXTURES / "defended-1502.json").read_text())
+    problem = PathProblem(scenario)
+    stage = find_corridors(scenario)
+    assert stage.tangent == len(stage.corridors) - 1
+    line = stage.corridors[stage.tangent]
+    zones = np.array([[z.x, z.y, z.radius] for z in scenario.no_fly_zones])
+    threats = np.array([[t.x, t.y, t.radius] for t in (*scenario.radars, *scenario.artillery)])
+    for circles in (zones, threats):
+        d = np.hypot(line[:, None, 0] - circles[:, 0], line[:, None, 1] - circles[:, 1])
+        assert (d - circles[:, 2]).min() > 0.0
+    assert stage.graph_costs[-1] * 1.05 < min(stage.graph_costs[:-1])
+    result, seeding = seeded_minimize(problem, "gbso-cr", seed=1, max_fe=20000)
+    assert seeding.chosen == stage.tangent
+    assert result.feasible and result.cost < 578.15 * 1.01
+    assert problem.terms(result.x[None])[0, :2].sum() == 0.0  # threat-free
+    grid_only = replace(planning.ROUTE_OPTIONS, tangent_circles=0)
+    monkeypatch.setattr(planning, "ROUTE_OPTIONS", grid_only)
+    assert seeded_minimize(problem, "gbso-cr", seed=1, max_fe=20000)[0].cost > 578.15 * 1.05
