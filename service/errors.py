@@ -75,6 +75,12 @@ def validation_response(errors: list[dict]) -> JSONResponse:
     return JSONResponse({"detail": errors}, status_code=422)
 
 
+def plan_error(err: Exception) -> RequestValidationError:
+    """A UserError about a plan document's own fields (its control points), located under the
+    request's ``plan``."""
+    return RequestValidationError(field_errors([{"msg": str(err)}], ("body", "plan")))
+
+
 def user_error(message: str, loc: tuple = ("body",)) -> RequestValidationError:
     return RequestValidationError([{"loc": loc, "msg": message, "type": "value_error"}])
 

@@ -3,6 +3,8 @@ from urllib.parse import quote
 
 from fastapi import APIRouter, HTTPException, Request, Response
 from uavplan.mission.waypoints import ExportRefused, check_exportable
+from uavplan.planner.errors import UserError
+from uavplan.service.errors import plan_error
 from uavplan.service.parsing import read_plan_carrier
 from uavplan.service.routes.plan import TIMEOUT
 from uavplan.service.schemas import (
@@ -38,8 +40,9 @@ MISSION_FILE = {
     },
     409: {
         "model": ErrorMessage,
-        "description": "the plan is infeasible, or its flown spline enters a no-fly zone or "
-        "passes below the terrain clearance between samples; force exports it anyway",
+        "description": "the plan is infeasible (its constraints evaluated afresh from its "
+        "control points), or its flown spline enters a no-fly zone, passes below the terrain "
+        "clearance between samples or leaves the scenario's bounds; force exports it anyway",
     },
 }
 
@@ -59,6 +62,8 @@ async def export(request: Request) -> Response:
         check_exportable(req.plan, force=req.force)
     except ExportRefused as refused:
         raise HTTPException(409, str(refused)) from None
+    except UserError as err:
+        raise plan_error(err) from None
     answer = await run_for_request(
         request,
         "export",

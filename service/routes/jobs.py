@@ -1,4 +1,7 @@
 from fastapi import APIRouter, Request, Response
+from uavplan.mission.geo import DEFAULT_ORIGIN
+from uavplan.planner.errors import UserError
+from uavplan.service.errors import plan_error
 from uavplan.service.parsing import read_experiment_request, read_plan_carrier, read_plan_request
 from uavplan.service.routes.plan import PLAN_BODY, plan_options
 from uavplan.service.schemas import (
@@ -12,6 +15,7 @@ from uavplan.service.schemas import (
     body_ref,
 )
 from uavplan.service.tasks import experiment_task, lean, lean_plan, plan_task, validate_task
+from uavplan.validator import check_plan
 
 router = APIRouter(prefix="/jobs", tags=["jobs"], responses=UNAUTHORIZED)
 SUBMIT_RESPONSES = {**BODY_RESPONSES, **WORK_RESPONSES}
@@ -49,6 +53,10 @@ async def submit_validation(request: Request, response: Response) -> dict:
     section 8)."""
     req = await read_plan_carrier(request, ValidateRequest)
     origin = req.origin.to_origin() if req.origin else None
+    try:  # a plan that is not its scenario's is bad input now, not a failed job later
+        check_plan(req.plan, origin or DEFAULT_ORIGIN)
+    except UserError as err:
+        raise plan_error(err) from None
     conditions = {k: getattr(req, k) for k in ("wind_from_deg", "wind_speed_ms", "turbulence")}
     job = request.app.state.jobs.submit(
         "validate",

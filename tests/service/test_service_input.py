@@ -156,3 +156,22 @@ def test_a_grid_of_strings_is_refused_in_a_short_body(client, paper_scenario):
     detail = r.json()["detail"]
     assert detail[0]["loc"][:3] == ["body", "scenario", "terrain"]
     assert detail[-1]["msg"].startswith("and ") and detail[-1]["msg"].endswith(" more errors")
+
+
+def test_export_of_a_plan_short_of_control_points_names_the_plans_field(client, small_plan):
+    plan = copy.deepcopy(small_plan)
+    del plan["control_points"][3]
+    r = client.post("/export", json={"plan": plan, "origin": ORIGIN})
+    assert r.status_code == 422, r.text
+    (error,) = r.json()["detail"]
+    assert error["loc"] == ["body", "plan", "control_points"]
+    assert "the plan has" in error["msg"]
+
+
+def test_a_validation_job_for_a_plan_short_of_control_points_is_refused_at_once(client, small_plan):
+    plan = copy.deepcopy(small_plan)
+    del plan["control_points"][3]
+    r = client.post("/jobs/validate", json={"plan": plan})
+    assert r.status_code == 422, r.text
+    (error,) = r.json()["detail"]
+    assert error["loc"] == ["body", "plan", "control_points"] and "the plan has" in error["msg"]
