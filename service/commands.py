@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import copy
+import socket
 
 from pydantic import ValidationError
 from uavplan.planner.errors import UserError
@@ -27,6 +28,7 @@ def serve_command(args: argparse.Namespace) -> int:
         raise UserError(f"settings: {problems}") from None
     if not 0 < args.port < 65536:
         raise UserError(f"--port: {args.port} is not a TCP port")
+    _check_listenable(args.host, args.port)
     return_freed_memory()
     log_config = copy.deepcopy(uvicorn.config.LOGGING_CONFIG)  # and the service's own lines
     log_config["loggers"]["uavplan"] = {
@@ -44,3 +46,19 @@ def serve_command(args: argparse.Namespace) -> int:
         timeout_graceful_shutdown=settings.shutdown_timeout_s,
     )
     return 0
+
+
+def _check_listenable(host: str, port: int) -> None:
+    """Bind ``host:port`` once before uvicorn does: a port in use or a host that is not this
+    machine's is bad input (exit 2, one line), where uvicorn would log a traceback-free error
+    and exit 3 after its start-up lines."""
+    try:
+        family, kind, _, _, address = socket.getaddrinfo(host, port, type=socket.SOCK_STREAM)[0]
+    except (socket.gaierror, UnicodeError) as err:
+        raise UserError(f"--host: {host!r} is not an address ({err})") from None
+    with socket.socket(family, kind) as probe:
+        probe.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)  # as uvicorn binds
+        try:
+            probe.bind(address)
+        except OSError as err:
+            raise UserError(f"--port: cannot listen on {host}:{port} ({err.strerror})") from None

@@ -133,3 +133,15 @@ def test_python_m_uavplan_is_the_console_script():
         [sys.executable, "-m", "uavplan", "--help"], capture_output=True, text=True, timeout=60
     )
     assert r.returncode == 0 and "Exit status" in r.stdout and "DESIGN" not in r.stdout
+
+
+def test_serve_on_a_port_in_use_is_one_line_and_exit_2(files):
+    import socket
+
+    with socket.socket() as taken:
+        taken.bind(("127.0.0.1", 0))
+        taken.listen()
+        port = taken.getsockname()[1]
+        r = run("serve", "--port", port, cwd=files)
+    assert r.returncode == 2 and "Address already in use" in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.stderr
