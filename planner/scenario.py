@@ -157,10 +157,24 @@ class Scenario(_Model):
                     f"terrain.cell: {self.terrain.cell} gives {cells:.0f} cells over the bounds, "
                     f"more than {MAX_TERRAIN_CELLS}"
                 )
+        else:
+            self._check_grid_overlaps_bounds()
         for end in ("start", "goal"):
             self._check_endpoint(end, getattr(self, end))
         self._check_distinct_ends()
         return self
+
+    def _check_grid_overlaps_bounds(self) -> None:
+        """A grid wholly outside the bounds would give every point of the map its nearest edge
+        cell: terrain nobody gave."""
+        t, b = self.terrain, self.bounds
+        x1 = t.origin[0] + len(t.heights[0]) * t.cell
+        y1 = t.origin[1] + len(t.heights) * t.cell
+        if x1 <= b.x[0] or t.origin[0] >= b.x[1] or y1 <= b.y[0] or t.origin[1] >= b.y[1]:
+            raise ValueError(
+                f"terrain.origin: the grid covers x [{t.origin[0]:g}, {x1:g}], y "
+                f"[{t.origin[1]:g}, {y1:g}], nothing of the bounds x {list(b.x)}, y {list(b.y)}"
+            )
 
     def _check_distinct_ends(self) -> None:
         """A mission needs two ends at least one terrain cell apart horizontally: closer, the

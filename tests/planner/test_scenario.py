@@ -129,3 +129,17 @@ def test_many_bad_cells_make_one_short_error():
     assert (
         len(text) < 1000 and text.count("terrain.heights") == 5 and "and 5995 more errors" in text
     )
+
+
+def test_a_terrain_grid_wholly_outside_the_bounds_is_refused():
+    doc = json.loads(load_scenario().model_dump_json())
+    doc["terrain"] = {
+        "type": "grid",
+        "cell": 10.0,
+        "origin": [5000.0, 5000.0],
+        "heights": [[0.0] * 3] * 2,
+    }
+    with pytest.raises(UserError, match=r"terrain.origin: the grid covers x \[5000, 5030\]"):
+        parse_scenario(doc)
+    doc["terrain"]["origin"] = [995.0, 595.0]  # overlapping a corner: taken as given
+    assert parse_scenario(doc).terrain.origin == (995.0, 595.0)
