@@ -69,7 +69,12 @@ class GeoOrigin(BaseModel):
 
     lat: float = Field(ge=-89, le=89, description="degrees")
     lon: float = Field(ge=-180, le=180, description="degrees")
-    alt: float = Field(0.0, ge=-20000, le=20000, description="metres above MSL")
+    alt: float = Field(
+        ge=-20000,
+        le=20000,
+        description="metres above MSL of local z = 0; required, as in the CLI's --origin: a "
+        "height taken as sea level would put every waypoint ALT metres off",
+    )
 
     def to_origin(self) -> Origin:
         return Origin(self.lat, self.lon, self.alt)

@@ -175,3 +175,8 @@ def test_a_validation_job_for_a_plan_short_of_control_points_is_refused_at_once(
     assert r.status_code == 422, r.text
     (error,) = r.json()["detail"]
     assert error["loc"] == ["body", "plan", "control_points"] and "the plan has" in error["msg"]
+
+
+def test_an_origin_without_its_height_is_refused(client, small_plan):
+    r = client.post("/export", json={"plan": small_plan, "origin": {"lat": 47.0, "lon": 8.0}})
+    assert r.status_code == 422 and ["body", "origin", "alt"] in _locs(r)
