@@ -64,20 +64,23 @@ async def export(request: Request) -> Response:
         raise HTTPException(409, str(refused)) from None
     except UserError as err:
         raise plan_error(err) from None
-    answer = await run_for_request(
-        request,
-        "export",
-        export_task,
-        lean_plan(req.plan),
-        req.origin.to_origin(),
-        req.format,
-        tolerance_m=req.tolerance_m,
-        acceptance_radius_m=req.acceptance_radius_m,
-        max_items=req.max_items,
-        end=req.end,
-        aircraft=req.aircraft,
-        force=req.force,
-    )
+    try:
+        answer = await run_for_request(
+            request,
+            "export",
+            export_task,
+            lean_plan(req.plan),
+            req.origin.to_origin(),
+            req.format,
+            tolerance_m=req.tolerance_m,
+            acceptance_radius_m=req.acceptance_radius_m,
+            max_items=req.max_items,
+            end=req.end,
+            aircraft=req.aircraft,
+            force=req.force,
+        )
+    except UserError as err:
+        raise UserError(_in_request_terms(str(err))) from None
     if answer is CLIENT_GONE:
         return Response(status_code=499)
     content, media_type, filename, notes = answer
@@ -86,6 +89,20 @@ async def export(request: Request) -> Response:
         NOTES_HEADER: json.dumps(notes),  # ensure_ascii: a header must be ASCII
     }
     return Response(content, media_type=media_type, headers=headers)
+
+
+# the exporter speaks of the CLI's options; a request names its fields
+_REQUEST_TERMS = {
+    "tolerance: ": "tolerance_m: ",
+    "acceptance_radius: ": "acceptance_radius_m: ",
+    "raise --max-items": "raise max_items",
+}
+
+
+def _in_request_terms(message: str) -> str:
+    for cli, field in _REQUEST_TERMS.items():
+        message = message.replace(cli, field)
+    return message
 
 
 def attachment(filename: str) -> str:

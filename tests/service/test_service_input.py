@@ -180,3 +180,18 @@ def test_a_validation_job_for_a_plan_short_of_control_points_is_refused_at_once(
 def test_an_origin_without_its_height_is_refused(client, small_plan):
     r = client.post("/export", json={"plan": small_plan, "origin": {"lat": 47.0, "lon": 8.0}})
     assert r.status_code == 422 and ["body", "origin", "alt"] in _locs(r)
+
+
+@pytest.mark.parametrize(
+    "options,field,words",
+    [
+        ({"tolerance_m": 0.001}, "tolerance_m", "finer than"),
+        ({"max_items": 4, "tolerance_m": 0.5}, "max_items", "raise max_items"),
+    ],
+)
+def test_exporter_errors_name_the_requests_fields(client, small_plan, options, field, words):
+    r = client.post("/export", json={"plan": small_plan, "origin": ORIGIN, **options})
+    assert r.status_code == 422, r.text
+    (error,) = r.json()["detail"]
+    assert error["loc"] == ["body", field] and words in error["msg"], error
+    assert "--" not in error["msg"]
