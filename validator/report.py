@@ -13,7 +13,12 @@ steepest ground climb ``atan(tas sin(gamma_max) / gs)``.  A stretch is flagged w
 exceeds that by more than ``RADIUS_SLACK`` (radius) or ``ANGLE_SLACK_DEG`` (angles); ``asked``
 is the path's tightest radius (steepest angle) in the stretch, ``achieved`` the aircraft's
 limit there, and ``flown`` what the flight did over it (the tightest radius of its ground
-track, its mean flight-path angle).
+track, its mean flight-path angle).  A climb or dive also gives ``limit_airspeed_mps``, the
+cruise speed its limit was probed at, and ``flown_airspeed_mps``, the mean airspeed flown over
+it: an aircraft that slows to its under-speed protection can climb steeper than its limit
+(the Aerosonde flew 9.83 deg of a 10-deg climb at 22.5 m/s on average, its protection speed
+22.4, against 8.04 at cruise), and the verdict still flags it, because it does so on the
+margin the protection keeps.
 
 What the flight did (``tracking``, ``terrain``, ``clearance``, ``no_fly``, ``stall``, ``goal``,
 ``fuel`` or ``energy``):
@@ -224,9 +229,13 @@ def _path_demands(profile, ref: ReferencePath, d, origin_alt, unit) -> list[dict
             k = i0 + int(np.argmax(steep[i0 : i1 + 1]))
             flown = _flown_mean(d, "gamma_deg", s[i0], s[i1])
             flown = None if flown is None else sign * flown
-            found.append(
-                _path_item(name, d, s, i0, i1, ref.points[k], unit, steep[k], ok[k], flown)
-            )
+            item = _path_item(name, d, s, i0, i1, ref.points[k], unit, steep[k], ok[k], flown)
+            # the limit is the envelope's at cruise; an aircraft that slows to its under-speed
+            # protection climbs steeper, on the margin the protection keeps
+            speed = _flown_mean(d, "airspeed", s[i0], s[i1])
+            item["limit_airspeed_mps"] = _r(cruise)
+            item["flown_airspeed_mps"] = None if speed is None else _r(speed)
+            found.append(item)
     return found
 
 

@@ -101,6 +101,17 @@ def test_77_degree_end_climb_is_climb_at_the_end_and_a_missed_goal():
     assert "below" in goal["reason"]
 
 
+def test_a_9_degree_climb_is_climb_and_says_the_speed_its_limit_is_for():
+    """The c172x's limit (5.8 deg) is probed at cruise; slowed towards its protection speed it
+    climbs steeper than that, which the item shows beside the limit."""
+    report = validate_plan(handmade.steady_climb(9.0), AIRCRAFT)
+    (climb,) = only(report, "climb")
+    cruise = load_profile(AIRCRAFT)["cruise_speed_mps"]
+    assert climb["asked"] == pytest.approx(9.0, abs=0.3) and climb["achieved"] < 6.5
+    assert climb["limit_airspeed_mps"] == cruise
+    assert climb["flown_airspeed_mps"] < cruise - 2 and climb["flown"] > climb["achieved"]
+
+
 def test_2_degree_climb_is_flyable():
     report = validate_plan(handmade.steady_climb(2.0), AIRCRAFT)
     assert report["flyable"], report["violations"]
