@@ -524,9 +524,10 @@ TANGENT_INFLATE = 1e-4  # of the longer side: how far off the circles the tangen
 
 def _add_tangent_corridor(stage: RouteStage, scenario, grid: Grid, ends, options) -> None:
     """Append the shortest path around every no-fly zone and threat circle
-    (:func:`planner.tangents.tangent_path`) as a corridor, when it is shorter than the cheapest
-    corridor's graph cost (else its seed could not win: it costs at least its length), runs
-    forwards along the start-goal axis (the genotype's order) and crosses no terrain wall.  It
+    (:func:`planner.tangents.tangent_path`) as a corridor, when it is more than
+    ``tangent_gain`` shorter than the cheapest corridor's graph cost (less is the grid's own
+    overhead, see the module docstring), runs forwards along the start-goal axis (the
+    genotype's order) and crosses no terrain wall.  It
     may follow a corridor already found: on ``defended-1502`` the grid's second corridor takes
     the same gap, 7 km from it on average, through the threats (graph cost 951 against 572).
     Threat circles that hold the start or the goal are left out, and a
