@@ -75,7 +75,7 @@ def validation_response(errors: list[dict]) -> JSONResponse:
     return JSONResponse({"detail": errors}, status_code=422)
 
 
-def plan_error(err: Exception) -> RequestValidationError:
+def plan_error(err: Exception | str) -> RequestValidationError:
     """A UserError about a plan document's own fields (its control points), located under the
     request's ``plan``."""
     return RequestValidationError(field_errors([{"msg": str(err)}], ("body", "plan")))

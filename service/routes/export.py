@@ -2,8 +2,9 @@ import json
 from urllib.parse import quote
 
 from fastapi import APIRouter, HTTPException, Request, Response
-from uavplan.mission.waypoints import ExportRefused, check_exportable
+from uavplan.mission.waypoints import ExportRefused
 from uavplan.planner.errors import UserError
+from uavplan.planner.plandoc import PlanDocument
 from uavplan.service.errors import plan_error
 from uavplan.service.parsing import read_plan_carrier
 from uavplan.service.routes.plan import TIMEOUT
@@ -58,12 +59,8 @@ async def export(request: Request) -> Response:
     as KML / GeoJSON of the path, waypoints, threats and zones.  An infeasible plan, or one whose
     flown spline breaks no-fly or terrain between samples, answers 409 unless ``force``."""
     req = await read_plan_carrier(request, ExportRequest)
-    try:
-        check_exportable(req.plan, force=req.force)
-    except ExportRefused as refused:
-        raise HTTPException(409, str(refused)) from None
-    except UserError as err:
-        raise plan_error(err) from None
+    # the worker judges whether the plan may be flown (mission.waypoints.check_exportable): the
+    # judgement evaluates the plan afresh, too much work for the event loop
     try:
         answer = await run_for_request(
             request,
@@ -79,8 +76,10 @@ async def export(request: Request) -> Response:
             aircraft=req.aircraft,
             force=req.force,
         )
+    except ExportRefused as refused:
+        raise HTTPException(409, str(refused)) from None
     except UserError as err:
-        raise UserError(_in_request_terms(str(err))) from None
+        raise _request_error(str(err)) from None
     if answer is CLIENT_GONE:
         return Response(status_code=499)
     content, media_type, filename, notes = answer
@@ -99,10 +98,15 @@ _REQUEST_TERMS = {
 }
 
 
-def _in_request_terms(message: str) -> str:
+def _request_error(message: str) -> Exception:
+    """The exporter's error in the request's terms: about one of the plan document's own
+    fields (its control points), located under ``plan``; else with the CLI's option names
+    replaced by the request's fields."""
+    if message.split(":", 1)[0].split(".")[0] in PlanDocument.model_fields:
+        return plan_error(message)
     for cli, field in _REQUEST_TERMS.items():
         message = message.replace(cli, field)
-    return message
+    return UserError(message)
 
 
 def attachment(filename: str) -> str:
