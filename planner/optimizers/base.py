@@ -13,8 +13,9 @@ import time
 from dataclasses import dataclass, field
 from typing import Protocol
 
+import numba
 import numpy as np
-from uavplan.planner.optimizers.epsilon import eps_better, eps_order
+from uavplan.planner.optimizers.epsilon import better_one, eps_better, eps_order
 
 
 class Problem(Protocol):
@@ -117,10 +118,14 @@ def one_to_one(X, f, v, new, fn, vn, eps):
     """BSO's replacement: each new idea takes its parent's place if it is better under ``<_eps``.
 
     ``new`` may be shorter than ``X`` (a last generation cut by the budget): the rest stay."""
-    k = len(new)
-    win = eps_better(fn, vn, f[:k], v[:k], eps)
-    X, f, v = X.copy(), f.copy(), v.copy()
-    X[:k][win], f[:k][win], v[:k][win] = new[win], fn[win], vn[win]
+    return _one_to_one(X.copy(), f.copy(), v.copy(), new, fn, vn, eps)
+
+
+@numba.njit(cache=True)
+def _one_to_one(X, f, v, new, fn, vn, eps):
+    for i in range(len(new)):
+        if better_one(fn[i], vn[i], f[i], v[i], eps):
+            X[i], f[i], v[i] = new[i], fn[i], vn[i]
     return X, f, v
 
 

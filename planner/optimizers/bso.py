@@ -32,11 +32,10 @@ def fitness_groups(order: np.ndarray, m: int) -> tuple[np.ndarray, np.ndarray]:
     with ``members[g, k]`` the population index of the k-th best member of group g (or -1)."""
     n = len(order)
     m = min(m, n)
-    sizes = np.array([len(range(g, n, m)) for g in range(m)])
-    members = np.full((m, sizes.max()), -1, dtype=np.intp)
-    for g in range(m):  # m groups, not individuals: a handful of slices
-        members[g, : sizes[g]] = order[g::m]
-    return sizes, members
+    dealt = np.full(-(-n // m) * m, -1, dtype=np.intp)
+    dealt[:n] = order
+    members = np.ascontiguousarray(dealt.reshape(-1, m).T)  # row k of the deal: ranks k m ...
+    return (n - np.arange(m) + m - 1) // m, members
 
 
 def bso_donors(

@@ -13,14 +13,20 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
 
-def eps_better(fa, va, fb, vb, eps: float) -> np.ndarray:
-    """``a <_eps b`` elementwise: by cost when both violations are within eps or equal, else by
-    violation."""
-    by_cost = ((va <= eps) & (vb <= eps)) | (va == vb)
-    return np.where(by_cost, fa < fb, va < vb)
+def _better(fa, va, fb, vb, eps):
+    if (va <= eps and vb <= eps) or va == vb:
+        return fa < fb
+    return va < vb
+
+
+better_one = numba.njit(cache=True)(_better)
+eps_better = numba.vectorize(["b1(f8, f8, f8, f8, f8)"], cache=True)(_better)
+eps_better.__doc__ = """``a <_eps b`` elementwise (a ufunc): by cost when both violations are within
+eps or equal, else by violation.  ``better_one`` is the same rule for compiled loops."""
 
 
 def eps_order(f: np.ndarray, v: np.ndarray, eps: float) -> np.ndarray:
@@ -76,7 +82,7 @@ class EpsilonSchedule:
         tc = self.tc * max_fe
         if fes >= tc:
             return 0.0
-        if np.mean(violations == 0) >= self.beta:
+        if np.count_nonzero(violations == 0) / len(violations) >= self.beta:
             return float((1 + self.tau) * violations.max())
         return float(eps * (1 - fes / tc) ** self.cp)
 

@@ -46,6 +46,7 @@ GBSO-CR's median lower than GBSO's, so the defaults above stay.
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 from uavplan.planner.optimizers.base import (
     Budget,
@@ -134,8 +135,7 @@ class _GBSOCR:
         while not self.budget.exhausted:
             order = eps_order(f, v, eps)
             donors = bso_donors(X, order, self.rng, self.m, *self.probs)
-            trials = self._recombine(donors, X[order[0]])
-            new, fn, vn = self.budget.evaluate(self._perturb(trials))
+            new, fn, vn = self.budget.evaluate(self._new_ideas(donors, X[order[0]]))
             X, f, v = one_to_one(X, f, v, new, fn, vn, eps)
             eps = self.schedule.update(eps, v, self.budget.used, self.budget.max_fe)
             X, f, v = self.reinject(self.budget, X, f, v, eps)
@@ -143,12 +143,28 @@ class _GBSOCR:
             self.name, self.seed, X, f, v, final_eps=eps, reinjections=self.reinject.count
         )
 
-    def _recombine(self, donors: np.ndarray, gbest: np.ndarray) -> np.ndarray:
-        """Table 2: each variable from the global best with probability CR, else the donor."""
-        from_best = self.rng.random(donors.shape) < self.cr
-        return np.where(from_best, gbest, donors)
+    def _new_ideas(self, donors: np.ndarray, gbest: np.ndarray) -> np.ndarray:
+        """Table 2's recombination (each variable from the global best with probability CR, else
+        the donor), then the perturbation by the shrinking step, clipped to the bounds: one pass
+        over three (NP, D) draws, in that order."""
+        from_best = self.rng.random(donors.shape)
+        xi = self.rng.random(donors.shape)
+        noise = self.rng.standard_normal(donors.shape)
+        scale = step_size(self.budget.used, self.budget.max_fe)
+        bounds = self.problem.lower, self.problem.upper
+        new = _recombine_perturb(
+            donors, gbest, from_best, self.cr, xi, scale, self.step, noise, *bounds
+        )
+        return canonical(self.problem, new)
 
-    def _perturb(self, trials: np.ndarray) -> np.ndarray:
-        xi = self.rng.random(trials.shape) * step_size(self.budget.used, self.budget.max_fe)
-        new = trials + xi * self.step * self.rng.standard_normal(trials.shape)
-        return canonical(self.problem, np.clip(new, self.problem.lower, self.problem.upper))
+
+@numba.njit(cache=True)
+def _recombine_perturb(donors, gbest, u, cr, xi, scale, step, noise, lower, upper):
+    n, d = donors.shape
+    out = np.empty((n, d))
+    for i in range(n):
+        for j in range(d):
+            trial = gbest[j] if u[i, j] < cr else donors[i, j]
+            new = trial + xi[i, j] * scale * step[j] * noise[i, j]
+            out[i, j] = min(max(new, lower[j]), upper[j])
+    return out
