@@ -157,7 +157,7 @@ class Reinjection:
     def __call__(self, budget: Budget, X, f, v, eps):
         if self.after is None or budget.best_x is None:
             return X, f, v
-        if np.any(v == 0):
+        if (v == 0).any():
             self.since = None
             return X, f, v
         self.since = budget.used if self.since is None else self.since

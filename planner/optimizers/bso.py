@@ -30,12 +30,18 @@ import numpy as np
 def fitness_groups(order: np.ndarray, m: int) -> tuple[np.ndarray, np.ndarray]:
     """For a best-first ``order`` of NP individuals: group sizes (m,) and the table ``members``
     with ``members[g, k]`` the population index of the k-th best member of group g (or -1)."""
+    return _deal(np.asarray(order, dtype=np.intp), min(m, len(order)))
+
+
+@numba.njit(cache=True)
+def _deal(order, m):
     n = len(order)
-    m = min(m, n)
-    dealt = np.full(-(-n // m) * m, -1, dtype=np.intp)
-    dealt[:n] = order
-    members = np.ascontiguousarray(dealt.reshape(-1, m).T)  # row k of the deal: ranks k m ...
-    return (n - np.arange(m) + m - 1) // m, members
+    sizes = np.zeros(m, np.intp)
+    members = np.full((m, (n + m - 1) // m), -1, np.intp)
+    for rank in range(n):  # rank r to group r mod m, as its (r // m)-th best member
+        members[rank % m, rank // m] = order[rank]
+        sizes[rank % m] += 1
+    return sizes, members
 
 
 def bso_donors(
