@@ -74,11 +74,20 @@ sees every way around the obstacles at once.
   threat circle than the corridor goes there, its target points there are moved out by the
   shortfall and the fit is made again (up to ``repairs`` times: 20, chosen on the suite, where 8
   and 12 left ``boxed-2`` 2.1 % off, 20 1.8 % and 40 2.0 % with a worse worst run), so that
-  rounding a corner of the corridor does not cut into the zone or the threat.  The altitude of
-  each free control point is the highest terrain under the fitted curve over the span of that
-  control point's basis function (so the curve, a convex combination, clears it) plus the
-  clearance plus ``margin`` of the z range, then raised where needed so that no leg of the
-  control polygon climbs or sinks steeper than ``slope`` of the climb limit.
+  rounding a corner of the corridor does not cut into the zone or the threat.  A target moves
+  along the radius through its curve point, so a cut corner comes back the way it went in.
+  Where the corridor takes a gap tighter than the spline can bend into, the curve passes over
+  the zone beside it, beyond its centre, and moving out from there leads away from the
+  corridor; so a fit that still enters a zone is made again with each target moved along the
+  radius through itself, on the corridor's side.  On the generated ``defended-1701``
+  (``generate.py --offset 1700``) the corridor through a wall's defended gap was fitted straight
+  over a zone (seed 839.5, no-fly violation 38.8, no threat cost), the cheapest of five seeds,
+  and every run refined it through the threats to 1289-1302, 44 % above the best known; on
+  its side the seed shows its threats (1408) and the run goes round the end of the wall.
+  The altitude of each free control point is the highest terrain under the fitted curve over
+  the span of that control point's basis function (so the curve, a convex combination, clears
+  it) plus the clearance plus ``margin`` of the z range, then raised where needed so that no
+  leg of the control polygon climbs or sinks steeper than ``slope`` of the climb limit.
 
 The walls, the threat density and the edges are numba kernels (each zone and threat over its
 circle's bounding box only; the edges cell by cell, so already in CSR order), and so are the taut
@@ -761,19 +770,39 @@ def fit_control_points(problem, line: np.ndarray, options: RouteOptions = RouteO
         np.minimum(circles[:, 2], near),
     )
     axis = _unit(problem.goal[:2] - problem.start[:2])
+    fit = functools.partial(
+        _repaired_fit, pts, ends, B, solve, circles, floor, axis, clear, lo[:2], hi[:2], options
+    )
+    free_xy = fit(0)
+    if len(zones) and _enters(B[:, 1:-1] @ free_xy + ends, zones):
+        free_xy = fit(len(zones))  # it crossed over a zone: keep to the corridor's side
+    z = _altitudes(problem, free_xy, options)
+    return np.column_stack([free_xy, z]).ravel()
+
+
+def _repaired_fit(pts, ends, B, solve, circles, floor, axis, clear, lo, hi, options, sided):
+    """The free points (n_free, 2) of the least-squares fit of ``pts``, in decoding order and
+    in the bounds, made again up to ``options.repairs`` times with the target points moved out
+    where the curve comes nearer a circle's centre than ``floor``: radially from the curve's
+    point, or, for the first ``sided`` circles, from the target point's own side."""
     for _ in range(options.repairs + 1):
         free_xy = solve @ (pts - ends)
         for _ in range(3):  # the bounds can undo the order, the order the bounds
-            free_xy = np.clip(_in_decoding_order(free_xy, axis, clear), lo[:2], hi[:2])
+            free_xy = np.clip(_in_decoding_order(free_xy, axis, clear), lo, hi)
         # what the bounds still undo, the decoding's own sort settles, so that the repairs
         # below see the curve the run will decode
         free_xy = free_xy[np.argsort(_along(free_xy, axis), kind="stable")]
-        push = _push_out(B[:, 1:-1] @ free_xy + ends, circles, floor)
+        push = _push_out(B[:, 1:-1] @ free_xy + ends, circles, floor, pts, sided)
         if not push.any():
             break
         pts = pts + push
-    z = _altitudes(problem, free_xy, options)
-    return np.column_stack([free_xy, z]).ravel()
+    return free_xy
+
+
+def _enters(curve: np.ndarray, zones: np.ndarray) -> bool:
+    """Whether a point of ``curve`` is inside one of the circles ``zones`` (K, 3)."""
+    d = np.hypot(*(curve[:, None] - zones[:, :2]).transpose(2, 0, 1))
+    return bool((d < zones[:, 2]).any())
 
 
 @functools.lru_cache(maxsize=16)
@@ -834,9 +863,13 @@ def _warped_targets(line, threats, warp, uu) -> np.ndarray:
     return np.stack([np.interp(uu, u, xy[:, 0]), np.interp(uu, u, xy[:, 1])], -1)
 
 
-def _push_out(curve: np.ndarray, circles: np.ndarray, floor: np.ndarray) -> np.ndarray:
-    """(n, 2) moves that take each point of ``curve`` radially out of the circle it is
-    deepest in, to ``floor`` (n, circles), the least distance from each centre allowed there."""
+def _push_out(
+    curve: np.ndarray, circles: np.ndarray, floor: np.ndarray, targets=None, sided: int = 0
+) -> np.ndarray:
+    """(n, 2) moves that take each point of ``curve`` out of the circle it is deepest in, to
+    ``floor`` (n, circles), the least distance from each centre allowed there: radially from
+    the curve's point, or, in the first ``sided`` circles, along the radius through the point's
+    target in ``targets`` (n, 2), so that the move keeps to the target's side of the circle."""
     if not len(circles):
         return np.zeros_like(curve)
     rel = curve[:, None] - circles[:, :2]  # (n, circles, 2)
@@ -844,6 +877,11 @@ def _push_out(curve: np.ndarray, circles: np.ndarray, floor: np.ndarray) -> np.n
     depth = floor - d
     rows, k = np.arange(len(curve)), np.argmax(depth, axis=1)
     out = np.maximum(depth[rows, k], 0.0)
+    if sided:
+        side = targets[:, None] - circles[:, :2]
+        keep = (np.arange(len(circles)) < sided)[:, None]
+        rel = np.where(keep, side, rel)
+        d = np.maximum(np.hypot(rel[..., 0], rel[..., 1]), 1e-12)
     return rel[rows, k] / d[rows, k, None] * out[:, None]
 
 

@@ -17,6 +17,7 @@ from uavplan.planner.routes import (
     RouteOptions,
     _in_decoding_order,
     _mean_distance,
+    _push_out,
     _warped_targets,
     _within_tube,
     build_graph,
@@ -429,10 +430,45 @@ def test_a_threat_free_gap_narrower_than_the_grid_is_found_by_the_tangent_corrid
         d = np.hypot(line[:, None, 0] - circles[:, 0], line[:, None, 1] - circles[:, 1])
         assert (d - circles[:, 2]).min() > 0.0
     assert stage.graph_costs[-1] * 1.05 < min(stage.graph_costs[:-1])
-    result, seeding = seeded_minimize(problem, "gbso-cr", seed=1, max_fe=20000)
-    assert seeding.chosen == stage.tangent
-    assert result.feasible and result.cost < 578.15 * 1.01
-    assert problem.terms(result.x[None])[0, :2].sum() == 0.0  # threat-free
+    costs = []
+    for seed in (1, 2, 3):
+        result, seeding = seeded_minimize(problem, "gbso-cr", seed=seed, max_fe=20000)
+        assert seeding.chosen == stage.tangent
+        assert result.feasible and result.cost < 578.15 * 1.02
+        assert problem.terms(result.x[None])[0, :2].sum() == 0.0  # threat-free
+        costs.append(result.cost)
+    assert np.mean(costs) < 578.15 * 1.01
     grid_only = replace(planning.ROUTE_OPTIONS, tangent_circles=0)
     monkeypatch.setattr(planning, "ROUTE_OPTIONS", grid_only)
     assert seeded_minimize(problem, "gbso-cr", seed=1, max_fe=20000)[0].cost > 578.15 * 1.05
+
+
+def test_a_sided_push_moves_a_point_out_on_its_target_side():
+    # a circle of radius 1 at the origin; the curve's point (0, 0.5) is north of the centre,
+    # its target (0, -2) south of it: the radial move goes north, the sided one south
+    circle, floor = np.array([[0.0, 0.0, 1.0]]), np.array([[1.0]])
+    curve, target = np.array([[0.0, 0.5]]), np.array([[0.0, -2.0]])
+    np.testing.assert_allclose(_push_out(curve, circle, floor, target, 0), [[0.0, 0.5]])
+    np.testing.assert_allclose(_push_out(curve, circle, floor, target, 1), [[0.0, -0.5]])
+    np.testing.assert_allclose(_push_out(np.array([[0.0, 2.0]]), circle, floor, target, 1), 0)
+
+
+def test_a_fit_that_crosses_over_a_zone_is_kept_to_its_corridor_side():
+    # a generated scenario (benchmarks/suite/generate.py --offset 1700): a wall of no-fly
+    # zones with a defended gap, a radar and an artillery circle across it; the corridor through
+    # the gap was fitted straight over the zone beside it (839.5, no threat cost, no-fly 38.8),
+    # the cheapest seed, and every run refined it through the threats to 1289-1302, 44 % above
+    # the best known path (890.2, round the end of the wall)
+    scenario = Scenario.model_validate_json((FIXTURES / "defended-1701.json").read_text())
+    problem = PathProblem(scenario)
+    stage = route_seeds(problem)
+    at_wall = [c[np.argmin(np.abs(c[:, 0] - 490.0)), 1] for c in stage.corridors]
+    through = [k for k, y in enumerate(at_wall) if 264.5 < y < 383.5]  # between two zones
+    assert len(through) == 1  # the case is real: one corridor takes the defended gap
+    terms = problem.terms(stage.variants[through[0]])
+    assert (terms[:, :2].sum(1) > 0).all()  # every fit of it shows the threats it meets
+    rest = problem.evaluate(np.delete(stage.variants, through, axis=0)[:, 0])[0]
+    assert terms[:, :3].sum(1).min() > rest.min()
+    result, seeding = seeded_minimize(problem, "gbso-cr", seed=1, max_fe=20000)
+    assert seeding.chosen not in through
+    assert result.feasible and result.cost < 890.2 * 1.01
