@@ -125,7 +125,9 @@ def one_to_one(X, f, v, new, fn, vn, eps):
 def _one_to_one(X, f, v, new, fn, vn, eps):
     for i in range(len(new)):
         if better_one(fn[i], vn[i], f[i], v[i], eps):
-            X[i], f[i], v[i] = new[i], fn[i], vn[i]
+            for j in range(X.shape[1]):  # not X[i] = new[i]: that row copy compiles in 3 s, not 0.5
+                X[i, j] = new[i, j]
+            f[i], v[i] = fn[i], vn[i]
     return X, f, v
 
 
