@@ -62,6 +62,16 @@ sees every way around the obstacles at once.
   the shipped scenario none (3.2 %).  Its seed also races whatever its cost
   (``planner.planning._race``).  Its fit may come as near a zone as the path itself does
   (``clear`` would push it out of a 1.3 km gap into the threats: seed 670.7, and 635.1 so).
+  A scenario of more than ``tangent_circles`` (60) circles
+  gets none by default.  ``tangent_neighbours`` > 0 gives it one from the tangents between
+  each circle and only that many nearest (:mod:`planner.tangents`; 64 come within 0.6 % of
+  the exact path's length on 18 generated ``max`` scenarios of 600 circles, in 0.14-0.36 s),
+  which joins only if its fitted seed is feasible: such a path grazes dozens of circles,
+  and an infeasible fit of it won on cost and refined 12 points worse on ``max-1101``
+  (offset 1100).  Measured on those 18 (seeds 1-5) it was not taken: ``max-2001`` (offset
+  2000) went from 2.54 % to 0.22 % off, the holdout's ``max-101`` from 0.10 % to 0.35 %,
+  the others moved within their noise (the extra seeds move the run's budget by 3 FEs), and
+  the stage took 0.2-0.5 s longer there.
 - **Taut.**  Each corridor's cell path is pulled taut (:func:`pull_taut`): straight shortcuts
   that cross no wall cell and cost no more under the same model replace zigzags of the grid's
   16 directions, which next to a threat dip into it.
@@ -138,6 +148,7 @@ class RouteOptions:
     warps: tuple[float, ...] = (1.0, 2.0, 3.0)
     tube: float = 0.04
     tangent_circles: int = 60
+    tangent_neighbours: int = 0
     tangent_gain: float = 0.05
 
 
@@ -184,6 +195,7 @@ class RouteStage:
     variants: np.ndarray | None = None
     blocked: dict | None = None
     tangent: int | None = None  # the index of the tangent corridor, when there is one
+    tangent_exact: bool = True  # whether it came from every pair's tangents (not neighbours)
 
 
 def build_grid(scenario, options: RouteOptions = RouteOptions()) -> Grid:
@@ -539,9 +551,10 @@ def _add_tangent_corridor(stage: RouteStage, scenario, grid: Grid, ends, options
     genotype's order) and crosses no terrain wall.  It
     may follow a corridor already found: on ``defended-1502`` the grid's second corridor takes
     the same gap, 7 km from it on average, through the threats (graph cost 951 against 572).
-    Threat circles that hold the start or the goal are left out, and a
-    scenario with more than ``tangent_circles`` circles gets none (the graph grows as the
-    square of them)."""
+    Threat circles that hold the start or the goal are left out.  Among more than
+    ``tangent_circles`` circles the tangents of each go to its ``tangent_neighbours`` nearest
+    only (the graph grows as the square of the pairs); 0 neighbours gives such a scenario no
+    tangent corridor."""
     start, goal, axis = ends
     items = (*scenario.no_fly_zones, *scenario.radars, *scenario.artillery)
     circles = np.array([[c.x, c.y, c.radius] for c in items], dtype=float).reshape(-1, 3)
@@ -549,9 +562,10 @@ def _add_tangent_corridor(stage: RouteStage, scenario, grid: Grid, ends, options
     for end in (start, goal):
         holds |= np.hypot(*(circles[:, :2] - end).T) <= circles[:, 2]
     circles = circles[~holds]
-    if len(circles) > options.tangent_circles:
+    neighbours = None if len(circles) <= options.tangent_circles else options.tangent_neighbours
+    if neighbours == 0:
         return
-    line = tangent_path(start, goal, circles, TANGENT_INFLATE * grid.side)
+    line = tangent_path(start, goal, circles, TANGENT_INFLATE * grid.side, neighbours)
     if line is None:
         return
     length = float(np.hypot(*np.diff(line, axis=0).T).sum())
@@ -560,6 +574,7 @@ def _add_tangent_corridor(stage: RouteStage, scenario, grid: Grid, ends, options
     if not _forward_and_open(line, grid, axis):
         return
     stage.tangent = len(stage.corridors)
+    stage.tangent_exact = neighbours is None
     stage.corridors.append(line)
     stage.graph_costs.append(length)
 
@@ -872,17 +887,36 @@ def _push_out(
     target in ``targets`` (n, 2), so that the move keeps to the target's side of the circle."""
     if not len(circles):
         return np.zeros_like(curve)
-    rel = curve[:, None] - circles[:, :2]  # (n, circles, 2)
-    d = np.maximum(np.hypot(rel[..., 0], rel[..., 1]), 1e-12)
-    depth = floor - d
-    rows, k = np.arange(len(curve)), np.argmax(depth, axis=1)
-    out = np.maximum(depth[rows, k], 0.0)
-    if sided:
-        side = targets[:, None] - circles[:, :2]
-        keep = (np.arange(len(circles)) < sided)[:, None]
-        rel = np.where(keep, side, rel)
-        d = np.maximum(np.hypot(rel[..., 0], rel[..., 1]), 1e-12)
-    return rel[rows, k] / d[rows, k, None] * out[:, None]
+    targets = curve if targets is None else targets
+    return _push_kernel(
+        np.ascontiguousarray(curve, dtype=float),
+        np.ascontiguousarray(circles[:, :2], dtype=float),
+        np.ascontiguousarray(floor, dtype=float),
+        np.ascontiguousarray(targets, dtype=float),
+        sided,
+    )
+
+
+@numba.njit(cache=True)
+def _push_kernel(curve, centres, floor, targets, sided):
+    out = np.zeros_like(curve)
+    for p in range(len(curve)):
+        k, deepest = 0, 0.0
+        for c in range(len(centres)):  # the first deepest, as numpy's argmax
+            dx, dy = curve[p, 0] - centres[c, 0], curve[p, 1] - centres[c, 1]
+            if abs(dx) >= floor[p, c] or abs(dy) >= floor[p, c]:
+                continue  # not inside: d >= floor
+            depth = floor[p, c] - max(math.hypot(dx, dy), 1e-12)
+            if depth > deepest:
+                k, deepest = c, depth
+        if deepest <= 0.0:
+            continue
+        base = targets[p] if k < sided else curve[p]
+        rx, ry = base[0] - centres[k, 0], base[1] - centres[k, 1]
+        d = max(math.hypot(rx, ry), 1e-12)
+        out[p, 0] = rx / d * deepest
+        out[p, 1] = ry / d * deepest
+    return out
 
 
 def _altitudes(problem, free_xy: np.ndarray, options: RouteOptions) -> np.ndarray:
@@ -998,11 +1032,15 @@ def seed_run(
     if not len(variants):  # a budget of one FE leaves nothing to choose a corridor with
         return Seeding(None, stage, -1, 0, time.perf_counter() - t0)
     k, w, d = variants.shape
-    f = problem.evaluate(variants.reshape(-1, d))[0].reshape(k, w)
+    f, violation = (v.reshape(k, w) for v in problem.evaluate(variants.reshape(-1, d)))
     order = np.argsort(f, axis=1, kind="stable")
     stage.variants = np.take_along_axis(variants, order[..., None], axis=1)
     stage.seeds = stage.variants[:, 0].copy()
     f = f.min(axis=1)
+    lead_violation = np.take_along_axis(violation, order[:, :1], axis=1)[:, 0]
+    if stage.tangent is not None and not stage.tangent_exact and lead_violation[stage.tangent] > 0:
+        f[stage.tangent] = np.inf  # a maze path its fit cannot follow (see the docstring)
+        stage.tangent = None
     best = int(np.argmin(f))
     x0 = corridor_population(problem, stage, best, seed, copies)
     return Seeding(x0, stage, best, k * w, time.perf_counter() - t0, f)

@@ -13,37 +13,54 @@ Nodes: start, goal, and the tangent points on every circle grown by ``inflate`` 
 goal to each circle, and the four common tangents of each pair).  Edges: the straight line, the
 tangent segments that keep out of every circle, and the arcs between neighbouring tangent
 points of a circle (read at ``ARC_READS`` points) that enter no other circle.  All of it is
-numpy over whole arrays; the work grows as the square of the circles (``planner.routes`` calls
-it only for scenarios of at most ``RouteOptions.tangent_circles``).
+numpy over whole arrays, and the tests of points, segments and arcs against the circles are numba
+kernels: a point or an arc on circle k is tested only against the circles that can hold a point of
+it (their discs reach k's grown circle), a segment against the circles whose bounding boxes meet
+its own, stopping at the first hit.
+
+The tangents grow as the square of the circles.  With ``neighbours`` set, each circle gets the
+common tangents with only its ``neighbours`` nearest circles (by the gap between them), not with
+every other one: the path is still one that enters no circle (every edge is tested against all of
+them), but it may be longer than the shortest, or miss every way.  On 18 generated ``max``
+scenarios of 600 circles (the suite's, the holdout's and those of ``generate.py`` offsets
+1100-3200) every pair takes 1.4-6.6 s; 64 neighbours come within 0.6 % of its length in
+0.14-0.36 s, 24 within 1.2 %, 96 within 0.15 %.  Before the kernels every pair took 126 s on
+``max-2001``.
 """
 
 from __future__ import annotations
 
 import math
 
+import numba
 import numpy as np
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
 ARC_READS = 10
 ARC_STEP = np.radians(5.0)  # the returned polyline's turn at each corner along an arc
-_BLOCK = 2048
 
 
-def tangent_path(start, goal, circles, inflate: float) -> np.ndarray | None:
+def tangent_path(
+    start, goal, circles, inflate: float, neighbours: int | None = None
+) -> np.ndarray | None:
     """The shortest polyline (m, 2) from ``start`` to ``goal`` that enters none of
     ``circles`` (n, 3: x, y, radius), its arcs on the circles grown by ``inflate``; None when
     every way is closed.  Circles that hold the start or the goal must be left out by the
-    caller (no path avoids them)."""
+    caller (no path avoids them).  ``neighbours``: tangents between each circle and only its
+    that many nearest (see the module docstring); None for every pair, the exact path.  With
+    few neighbours the graph can miss every way that exists, and the answer is then None too."""
     c = np.asarray(circles, dtype=float).reshape(-1, 3)
-    centre, r = c[:, :2], c[:, 2]
+    centre, r = np.ascontiguousarray(c[:, :2]), np.ascontiguousarray(c[:, 2])
     grown = r + inflate
     ends = np.array([start, goal], dtype=float)
-    points, owner, seg_a, seg_b = _tangents(ends, centre, grown)
-    inside = _inside_any(points, centre, r)
-    ok = ~(inside[seg_a] | inside[seg_b]) & _segments_clear(points[seg_a], points[seg_b], c)
+    points, owner, seg_a, seg_b = _tangents(ends, centre, grown, _pairs(centre, grown, neighbours))
+    near = _near(centre, r, grown)
+    inside = _inside_kernel(points, owner, centre, r, *near)
+    ok = ~(inside[seg_a] | inside[seg_b])
+    ok[ok] = _segments_clear(points[seg_a[ok]], points[seg_b[ok]], centre, r)
     seg_a, seg_b = seg_a[ok], seg_b[ok]
-    arc_a, arc_b, arc_from, arc_span = _arcs(points, owner, inside, centre, r, grown)
+    arc_a, arc_b, arc_from, arc_span = _arcs(points, owner, inside, centre, r, grown, near)
     seg_w = np.hypot(*(points[seg_b] - points[seg_a]).T)
     arc_w = grown[owner[arc_a]] * arc_span
     src = np.concatenate([seg_a, seg_b, arc_a, arc_b])
@@ -81,10 +98,25 @@ def tangent_path(start, goal, circles, inflate: float) -> np.ndarray | None:
     return np.array(line)
 
 
-def _tangents(ends, centre, grown):
+def _pairs(centre, grown, neighbours: int | None) -> tuple[np.ndarray, np.ndarray]:
+    """The pairs of circles (i < j) whose common tangents are tried: every pair, or each
+    circle with its ``neighbours`` nearest by the gap between the grown circles."""
+    n = len(centre)
+    if neighbours is None or neighbours >= n - 1:
+        return np.triu_indices(n, 1)
+    gap = np.hypot(*(centre[:, None] - centre[None]).transpose(2, 0, 1)) - grown - grown[:, None]
+    np.fill_diagonal(gap, np.inf)
+    nearest = np.argpartition(gap, neighbours - 1, axis=1)[:, :neighbours].ravel()
+    mine = np.repeat(np.arange(n), neighbours)
+    key = np.unique(np.minimum(mine, nearest) * n + np.maximum(mine, nearest))
+    return key // n, key % n
+
+
+def _tangents(ends, centre, grown, pairs):
     """Every tangent point: (points (N, 2): start, goal, then the tangent points; owner (N,):
     each point's circle, -1 for the ends; the segments' end indices (seg_a, seg_b), the
-    straight line first)."""
+    straight line first).  ``pairs`` (i, j): the pairs of circles whose common tangents are
+    taken."""
     pts, owner, seg_a, seg_b = [ends], [np.array([-1, -1])], [np.array([0])], [np.array([1])]
     count = 2
 
@@ -96,7 +128,6 @@ def _tangents(ends, centre, grown):
         count += len(p)
         return idx
 
-    n = len(centre)
     for k in (0, 1):  # from an end to each circle it lies outside
         v = ends[k] - centre
         d = np.hypot(*v.T)
@@ -107,7 +138,7 @@ def _tangents(ends, centre, grown):
             idx = add(centre[out] + grown[out, None] * _unit(base + sign * half), out)
             seg_a.append(np.full(len(idx), k))
             seg_b.append(idx)
-    i, j = np.triu_indices(n, 1)
+    i, j = pairs
     v = centre[j] - centre[i]
     d = np.hypot(*v.T)
     base = np.arctan2(v[:, 1], v[:, 0])
@@ -124,9 +155,10 @@ def _tangents(ends, centre, grown):
     return np.vstack(pts), np.concatenate(owner), np.concatenate(seg_a), np.concatenate(seg_b)
 
 
-def _arcs(points, owner, inside, centre, r, grown):
+def _arcs(points, owner, inside, centre, r, grown, near):
     """The arcs between neighbouring live tangent points of each circle, counter-clockwise:
-    (from node, to node, start angle, span), those that enter no other circle."""
+    (from node, to node, start angle, span), those that enter no other circle (``near``, from
+    :func:`_near`, the circles to test each circle's arcs against)."""
     live = np.flatnonzero((owner >= 0) & ~inside)
     own = owner[live]
     angle = np.arctan2(points[live, 1] - centre[own, 1], points[live, 0] - centre[own, 0])
@@ -139,14 +171,8 @@ def _arcs(points, owner, inside, centre, r, grown):
     nxt = np.where(last, group_first, m + 1)
     span = (angle[nxt] - angle) % (2 * np.pi)
     keep = nxt != m
-    reads = angle[:, None] + span[:, None] * np.linspace(0.0, 1.0, ARC_READS)
-    arc = centre[own, None] + grown[own, None, None] * _unit(reads)
-    enters = np.zeros(len(live), bool)
-    for lo in range(0, len(live), _BLOCK):
-        q = arc[lo : lo + _BLOCK]
-        d = np.hypot(q[..., None, 0] - centre[:, 0], q[..., None, 1] - centre[:, 1])
-        enters[lo : lo + _BLOCK] = (d < r * (1 - 1e-9)).any(axis=(1, 2))
-    keep &= ~enters
+    fractions = np.linspace(0.0, 1.0, ARC_READS)
+    keep &= ~_arcs_enter(own, angle, span, fractions, centre, r, grown, *near)
     return live[keep], live[nxt[keep]], angle[keep], span[keep]
 
 
@@ -166,27 +192,76 @@ def _arc_points(centre, radius, pa, pb, arc_a, arc_b, arc_from, arc_span, a, b):
     return [*corners, pb]
 
 
-def _inside_any(points, centre, r) -> np.ndarray:
-    out = np.zeros(len(points), bool)
-    for lo in range(0, len(points), _BLOCK):
-        p = points[lo : lo + _BLOCK]
-        d = np.hypot(p[:, None, 0] - centre[:, 0], p[:, None, 1] - centre[:, 1])
-        out[lo : lo + _BLOCK] = (d < r * (1 - 1e-9)).any(axis=1)
+def _near(centre, r, grown) -> tuple[np.ndarray, np.ndarray]:
+    """CSR (indptr, index): for each circle k the other circles whose disc can hold a point of
+    k's grown circle (centres nearer than their radius plus k's grown one)."""
+    d = np.hypot(*(centre[:, None] - centre[None]).transpose(2, 0, 1))
+    near = d < r[None, :] + grown[:, None]
+    np.fill_diagonal(near, False)
+    k, j = np.nonzero(near)
+    return np.searchsorted(k, np.arange(len(centre) + 1)), j
+
+
+@numba.njit(cache=True)
+def _within(x, y, cx, cy, r) -> bool:
+    return math.hypot(x - cx, y - cy) < r * (1 - 1e-9)
+
+
+@numba.njit(cache=True)
+def _inside_kernel(points, owner, centre, r, indptr, index):
+    """(N,) whether each point lies inside a circle: the ends against every circle, a tangent
+    point against the circles near its own."""
+    out = np.zeros(len(points), np.bool_)
+    every = np.arange(len(r))
+    for p in range(len(points)):
+        o = owner[p]
+        candidates = every if o < 0 else index[indptr[o] : indptr[o + 1]]
+        for k in candidates:
+            if _within(points[p, 0], points[p, 1], centre[k, 0], centre[k, 1], r[k]):
+                out[p] = True
+                break
     return out
 
 
-def _segments_clear(a, b, circles) -> np.ndarray:
-    """(E,) whether each segment a-b keeps out of every circle (tangent ones touch it)."""
-    out = np.ones(len(a), bool)
-    centre, r = circles[:, :2], circles[:, 2]
-    for lo in range(0, len(a), _BLOCK):
-        p, q = a[lo : lo + _BLOCK], b[lo : lo + _BLOCK]
-        d = q - p
-        dd = np.maximum((d * d).sum(1), 1e-300)
-        rel = centre[None] - p[:, None]
-        t = np.clip((rel * d[:, None]).sum(-1) / dd[:, None], 0.0, 1.0)
-        off = rel - t[..., None] * d[:, None]
-        out[lo : lo + _BLOCK] = (np.hypot(off[..., 0], off[..., 1]) >= r * (1 - 1e-9)).all(1)
+@numba.njit(cache=True)
+def _arcs_enter(own, angle, span, fractions, centre, r, grown, indptr, index):
+    """(A,) whether each arc, read at ``fractions`` of its span, enters a circle near its own."""
+    out = np.zeros(len(own), np.bool_)
+    for a in range(len(own)):
+        o = own[a]
+        for f in fractions:
+            theta = angle[a] + span[a] * f
+            x = centre[o, 0] + grown[o] * math.cos(theta)
+            y = centre[o, 1] + grown[o] * math.sin(theta)
+            for k in index[indptr[o] : indptr[o + 1]]:
+                if _within(x, y, centre[k, 0], centre[k, 1], r[k]):
+                    out[a] = True
+                    break
+            if out[a]:
+                break
+    return out
+
+
+@numba.njit(cache=True)
+def _segments_clear(a, b, centre, r):
+    """(E,) whether each segment a-b keeps out of every circle (tangent ones touch it); a
+    circle whose bounding box misses the segment's is skipped."""
+    out = np.ones(len(a), np.bool_)
+    for e in range(len(a)):
+        px, py, qx, qy = a[e, 0], a[e, 1], b[e, 0], b[e, 1]
+        dx, dy = qx - px, qy - py
+        dd = max(dx * dx + dy * dy, 1e-300)
+        for k in range(len(r)):
+            cx, cy, rk = centre[k, 0], centre[k, 1], r[k]
+            if cx + rk < min(px, qx) or cx - rk > max(px, qx):
+                continue
+            if cy + rk < min(py, qy) or cy - rk > max(py, qy):
+                continue
+            rx, ry = cx - px, cy - py
+            t = min(max((rx * dx + ry * dy) / dd, 0.0), 1.0)
+            if math.hypot(rx - t * dx, ry - t * dy) < rk * (1 - 1e-9):
+                out[e] = False
+                break
     return out
 
 

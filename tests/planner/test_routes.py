@@ -472,3 +472,19 @@ def test_a_fit_that_crosses_over_a_zone_is_kept_to_its_corridor_side():
     result, seeding = seeded_minimize(problem, "gbso-cr", seed=1, max_fe=20000)
     assert seeding.chosen not in through
     assert result.feasible and result.cost < 890.2 * 1.01
+
+
+def test_a_neighbours_tangent_corridor_whose_fit_breaks_the_constraints_is_not_chosen():
+    # defended-1502's tangent corridor: its fit grazes a zone (violation 0.8) and, exact, it
+    # is chosen; from the nearest-neighbour tangents (forced here with tangent_circles=1) a fit
+    # that breaks the constraints is dropped from the choice and the race
+    scenario = Scenario.model_validate_json((FIXTURES / "defended-1502.json").read_text())
+    problem = PathProblem(scenario)
+    exact = seed_run(problem, 1, 20000, options=planning.ROUTE_OPTIONS)
+    assert exact.stage.tangent_exact and exact.chosen == exact.stage.tangent
+    assert problem.evaluate(exact.stage.seeds[exact.chosen][None])[1][0] > 0
+    options = replace(planning.ROUTE_OPTIONS, tangent_circles=1, tangent_neighbours=64)
+    near = seed_run(problem, 1, 20000, options=options)
+    assert len(near.stage.corridors) == len(exact.stage.corridors)  # it was found, then dropped
+    assert near.stage.tangent is None and near.chosen != len(near.stage.corridors) - 1
+    assert np.isinf(near.seed_costs[-1])

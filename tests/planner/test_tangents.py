@@ -61,3 +61,21 @@ def test_random_circles_are_never_entered_and_the_path_is_no_longer_than_a_detou
     assert clearance(line, circles) > -1e-6
     np.testing.assert_allclose(line[[0, -1]], [start, goal])
     assert 100.0 - 1e-9 <= length(line) <= length(detour)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_nearest_neighbours_keep_out_and_are_no_shorter_than_every_pair(seed):
+    # a field of 150 circles: tangents with each circle's 8 nearest only still give a path that
+    # enters none of them, at least as long as the exact one; with every other circle as a
+    # neighbour it is the exact path
+    rng = np.random.default_rng(seed)
+    circles = np.column_stack([rng.uniform(5, 95, (150, 2)), rng.uniform(1, 4, 150)])
+    start, goal = np.array([0.0, 50.0]), np.array([100.0, 50.0])
+    exact = tangent_path(start, goal, circles, inflate=0.01)
+    few = tangent_path(start, goal, circles, inflate=0.01, neighbours=8)
+    every = tangent_path(start, goal, circles, inflate=0.01, neighbours=149)
+    assert exact is not None and few is not None
+    assert clearance(few, circles) > -1e-6
+    np.testing.assert_allclose(few[[0, -1]], [start, goal])
+    assert length(few) >= length(exact) - 1e-9
+    np.testing.assert_array_equal(every, exact)
