@@ -62,8 +62,8 @@ sees every way around the obstacles at once.
   the shipped scenario none (3.2 %).  Its seed also races whatever its cost
   (``planner.planning._race``).  Its fit may come as near a zone as the path itself does
   (``clear`` would push it out of a 1.3 km gap into the threats: seed 670.7, and 635.1 so).
-  A scenario of more than ``tangent_circles`` (60) circles
-  gets none by default.  ``tangent_neighbours`` > 0 gives it one from the tangents between
+  A scenario of more than ``tangent_circles`` (60) circles gets none by default.
+  ``tangent_neighbours`` > 0 gives it one from the tangents between
   each circle and only that many nearest (:mod:`planner.tangents`; 64 come within 0.6 % of
   the exact path's length on 18 generated ``max`` scenarios of 600 circles, in 0.14-0.36 s),
   which joins only if its fitted seed is feasible: such a path grazes dozens of circles,
@@ -71,7 +71,7 @@ sees every way around the obstacles at once.
   (offset 1100).  Measured on those 18 (seeds 1-5) it was not taken: ``max-2001`` (offset
   2000) went from 2.54 % to 0.22 % off, the holdout's ``max-101`` from 0.10 % to 0.35 %,
   the others moved within their noise (the extra seeds move the run's budget by 3 FEs), and
-  the stage took 0.2-0.5 s longer there.
+  the stage took 0.2-0.6 s longer there.
 - **Taut.**  Each corridor's cell path is pulled taut (:func:`pull_taut`): straight shortcuts
   that cross no wall cell and cost no more under the same model replace zigzags of the grid's
   16 directions, which next to a threat dip into it.

@@ -54,8 +54,9 @@ def tangent_path(
     centre, r = np.ascontiguousarray(c[:, :2]), np.ascontiguousarray(c[:, 2])
     grown = r + inflate
     ends = np.array([start, goal], dtype=float)
-    points, owner, seg_a, seg_b = _tangents(ends, centre, grown, _pairs(centre, grown, neighbours))
-    near = _near(centre, r, grown)
+    apart = np.hypot(*(centre[:, None] - centre[None]).transpose(2, 0, 1))  # centre to centre
+    points, owner, seg_a, seg_b = _tangents(ends, centre, grown, _pairs(apart, grown, neighbours))
+    near = _near(apart, r, grown)
     inside = _inside_kernel(points, owner, centre, r, *near)
     ok = ~(inside[seg_a] | inside[seg_b])
     ok[ok] = _segments_clear(points[seg_a[ok]], points[seg_b[ok]], centre, r)
@@ -98,13 +99,14 @@ def tangent_path(
     return np.array(line)
 
 
-def _pairs(centre, grown, neighbours: int | None) -> tuple[np.ndarray, np.ndarray]:
+def _pairs(apart, grown, neighbours: int | None) -> tuple[np.ndarray, np.ndarray]:
     """The pairs of circles (i < j) whose common tangents are tried: every pair, or each
-    circle with its ``neighbours`` nearest by the gap between the grown circles."""
-    n = len(centre)
+    circle with its ``neighbours`` nearest by the gap between the grown circles (``apart``:
+    the distances between the centres)."""
+    n = len(grown)
     if neighbours is None or neighbours >= n - 1:
         return np.triu_indices(n, 1)
-    gap = np.hypot(*(centre[:, None] - centre[None]).transpose(2, 0, 1)) - grown - grown[:, None]
+    gap = apart - grown - grown[:, None]
     np.fill_diagonal(gap, np.inf)
     nearest = np.argpartition(gap, neighbours - 1, axis=1)[:, :neighbours].ravel()
     mine = np.repeat(np.arange(n), neighbours)
@@ -192,14 +194,13 @@ def _arc_points(centre, radius, pa, pb, arc_a, arc_b, arc_from, arc_span, a, b):
     return [*corners, pb]
 
 
-def _near(centre, r, grown) -> tuple[np.ndarray, np.ndarray]:
+def _near(apart, r, grown) -> tuple[np.ndarray, np.ndarray]:
     """CSR (indptr, index): for each circle k the other circles whose disc can hold a point of
     k's grown circle (centres nearer than their radius plus k's grown one)."""
-    d = np.hypot(*(centre[:, None] - centre[None]).transpose(2, 0, 1))
-    near = d < r[None, :] + grown[:, None]
+    near = apart < r[None, :] + grown[:, None]
     np.fill_diagonal(near, False)
     k, j = np.nonzero(near)
-    return np.searchsorted(k, np.arange(len(centre) + 1)), j
+    return np.searchsorted(k, np.arange(len(r) + 1)), j
 
 
 @numba.njit(cache=True)
