@@ -120,7 +120,7 @@ def export_with_mission(
         raise UserError(f"format: {fmt!r} is not one of {', '.join(FORMATS)}")
     forced = check_exportable(plan, report, force)
     cruise = cruise_speed_mps(aircraft) if fmt == "plan" else None
-    mission = build_mission(plan, origin, aircraft=aircraft, **mission_options)
+    mission = build_mission(plan, origin, aircraft=aircraft, force=force, **mission_options)
     mission.notes[:0] = forced
     if fmt == "wpl":
         content = wpl_text(mission)

@@ -83,8 +83,9 @@ Items (seq 0 first):
    ``z - terrain(start)`` relative to home, its acceptance radius in param2; the last one is the
    goal;
 3. the end action: ``loiter`` (``NAV_LOITER_UNLIM`` at the goal, radius 0 = the vehicle's default),
-   ``rtl`` (``NAV_RETURN_TO_LAUNCH``), ``land`` (``NAV_LAND`` at the goal, at ground level) or
-   ``none``.
+   ``rtl`` (``NAV_RETURN_TO_LAUNCH``), ``land`` (``NAV_LAND`` where a straight-in glide from the
+   goal meets the ground) or ``none``; ``rtl`` and ``land`` are checked by :mod:`mission.endings`
+   and refused, unless forced, where they would fly through a zone or into the ground.
 
 The altitude frame.  Every altitude after home is ``MAV_FRAME_GLOBAL_RELATIVE_ALT``: metres above
 home, with home the ground under the start.  ArduPilot and PX4 overwrite item 0 with the point
@@ -599,9 +600,12 @@ def build_mission(
     max_items: int = DEFAULT_MAX_ITEMS,
     end: str = "loiter",
     aircraft: str | None = None,
+    force: bool = False,
 ) -> Mission:
     """The mission of ``plan`` about ``origin``; ``aircraft`` is whose turn the acceptance radii
-    are fitted to (every shipped profile's when None); raises UserError for bad options."""
+    are fitted to (every shipped profile's when None); raises UserError for bad options, and
+    :class:`ExportRefused` for an end action that should not be flown (:mod:`mission.endings`)
+    unless ``force``."""
     asked = _positive("acceptance_radius", acceptance_radius_m, DEFAULT_ACCEPTANCE_RADIUS_M)
     acceptance, asked_note = written_radius(asked)
     tolerance = _positive("tolerance", tolerance_m, acceptance / 2)
@@ -648,7 +652,13 @@ def build_mission(
         )
         for k, r in zip(kept[1:], radii, strict=True)
     ]
-    items += _end_items(end, lat[-1], lon[-1], pts[-1], ground, checker)
+    ending = _end_items(end, pts, checker, plan.scenario, ground, origin)
+    if ending.refusal and not force:
+        raise ExportRefused(f"{ending.refusal}; not exported (force to export anyway)")
+    if ending.refusal:
+        notes.append(f"exported by force although {ending.refusal}")
+    notes += ending.notes
+    items += ending.items
     return Mission(
         items=[_finite(item) for item in items],
         fence=no_fly_fence(plan, origin),
@@ -833,28 +843,34 @@ def _fit_items(checker: _LegChecker, room: int) -> tuple[list[int], list[str]]:
     return fitted, [note]
 
 
-def _end_items(end, lat, lon, goal, home_ground, checker) -> list[MissionItem]:
-    """The end action's items; altitudes relative to home, ``home_ground`` metres above z = 0."""
+def _end_items(end, pts, checker, scenario, home_ground, origin):
+    """The end action's items (altitudes relative to home, ``home_ground`` metres above z = 0),
+    notes and refusal, as :class:`mission.endings.Ending`."""
+    from uavplan.mission import endings
+
+    frame = GeoFrame.for_scenario(origin, scenario)
+    mpu = scenario.metres_per_unit
+    lat, lon = (float(v) for v in frame.to_geodetic(pts[-1, 0], pts[-1, 1]))
     if end == "loiter":
-        return [
-            MissionItem(
-                MAV_CMD_NAV_LOITER_UNLIM,
-                MAV_FRAME_GLOBAL_RELATIVE_ALT,
-                lat,
-                lon,
-                goal[2] - home_ground,
-            )
-        ]
+        alt = pts[-1, 2] - home_ground
+        item = MissionItem(MAV_CMD_NAV_LOITER_UNLIM, MAV_FRAME_GLOBAL_RELATIVE_ALT, lat, lon, alt)
+        return endings.Ending(items=[item])
     if end == "rtl":
-        return [MissionItem(MAV_CMD_NAV_RETURN_TO_LAUNCH, MAV_FRAME_MISSION)]
+        ending = endings.return_home(pts, checker, scenario, mpu, home_ground)
+        ending.items = [MissionItem(MAV_CMD_NAV_RETURN_TO_LAUNCH, MAV_FRAME_MISSION)]
+        return ending
     if end == "land":
-        ground = float(checker._ground(goal[None, :])[0])
-        return [
+        touch, ending = endings.landing(pts, checker, scenario, mpu)
+        if touch is None:  # no approach at all: under the goal, written only when forced
+            touch = np.r_[pts[-1, :2], float(checker._ground(pts[-1:])[0])]
+        lat, lon = (float(v) for v in frame.to_geodetic(touch[0], touch[1]))
+        ending.items = [
             MissionItem(
-                MAV_CMD_NAV_LAND, MAV_FRAME_GLOBAL_RELATIVE_ALT, lat, lon, ground - home_ground
+                MAV_CMD_NAV_LAND, MAV_FRAME_GLOBAL_RELATIVE_ALT, lat, lon, touch[2] - home_ground
             )
         ]
-    return []
+        return ending
+    return endings.Ending()
 
 
 def no_fly_fence(plan: PlanDocument, origin: Origin) -> list[FenceCircle]:

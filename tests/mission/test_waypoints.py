@@ -326,28 +326,34 @@ def test_too_few_items_is_a_clear_error():
         build_mission(paper_plan(), ORIGIN, max_items=3)
 
 
-@pytest.mark.parametrize(
-    ("end", "last_command"), [("rtl", 20), ("land", 21), ("none", 16), ("loiter", 17)]
-)
+@pytest.mark.parametrize(("end", "last_command"), [("land", 21), ("none", 16), ("loiter", 17)])
 def test_end_action(end, last_command):
     mission = build_mission(paper_plan(), ORIGIN, end=end)
     assert mission.items[-1].command == last_command
     assert len(mission.items) == 2 + mission.waypoints + (end != "none")
-    if end == "land":  # lands on the ground at the goal, relative to the ground at home
-        assert mission.items[-1].alt == pytest.approx(
-            plan_ground_at_goal_m(paper_plan()) - home_ground_m(paper_plan()), abs=1e-6
-        )
+    if end == "land":  # on the ground where the 6-degree glide from the goal meets it
+        plan = paper_plan()
+        land, goal = mission.items[-1], mission.items[-2]
+        ahead = np.hypot(*(local_m([land], plan.scenario) - local_m([goal], plan.scenario))[0])
+        drop = goal.alt - land.alt
+        assert drop == pytest.approx(ahead * np.tan(np.radians(6.0)), abs=0.5)
+        xy = local_m([land], plan.scenario)[0] / 1000
+        ground = float(plan.scenario.terrain_map.height(*xy)) * 1000
+        assert land.alt == pytest.approx(ground - home_ground_m(plan), abs=0.5)
+
+
+def test_rtl_straight_home_through_a_zone_is_refused():
+    """The paper plan's straight line home from the goal crosses no-fly zone 1."""
+    with pytest.raises(ExportRefused, match=r"end rtl: .* no_fly_zones\[1\]"):
+        build_mission(paper_plan(), ORIGIN, end="rtl")
+    forced = build_mission(paper_plan(), ORIGIN, end="rtl", force=True)
+    assert forced.items[-1].command == 20
 
 
 def home_ground_m(plan):
     """The terrain under the start, metres above local z = 0."""
     s = plan.scenario.start
     return float(plan.scenario.terrain_map.height(s.x, s.y)) * plan.scenario.metres_per_unit
-
-
-def plan_ground_at_goal_m(plan):
-    g = plan.scenario.goal
-    return float(plan.scenario.terrain_map.height(g.x, g.y)) * 1000
 
 
 @pytest.mark.parametrize("name", ["paper-table3", "valley"])

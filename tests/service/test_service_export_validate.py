@@ -44,13 +44,24 @@ def test_export_wpl_is_read_back_by_pymavlink(client, planned, tmp_path):
 
 
 def test_export_qgc_plan_has_the_no_fly_fence(client, planned):
-    body = {"plan": planned, "origin": ORIGIN, "format": "plan", "end": "rtl"}
+    body = {"plan": planned, "origin": ORIGIN, "format": "plan", "end": "loiter"}
     r = client.post("/export", json=body)
     assert r.status_code == 200, r.text
     assert r.headers["content-type"] == "application/json"
     doc = r.json()
     assert doc["fileType"] == "Plan" and doc["mission"]["items"]
     assert len(doc["geoFence"]["circles"]) == len(planned["scenario"]["no_fly_zones"])
+
+
+def test_export_whose_return_home_crosses_a_zone_is_409_unless_forced(client, planned):
+    """The paper plan's straight line home from the goal runs through no-fly zone 1."""
+    body = {"plan": planned, "origin": ORIGIN, "format": "plan", "end": "rtl"}
+    r = client.post("/export", json=body)
+    assert r.status_code == 409, r.text
+    assert "end rtl" in r.json()["detail"] and "no_fly_zones[1]" in r.json()["detail"]
+    r = client.post("/export", json={**body, "force": True})
+    assert r.status_code == 200, r.text
+    assert r.json()["mission"]["items"][-1]["command"] == 20
 
 
 @pytest.mark.parametrize(

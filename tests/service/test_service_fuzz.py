@@ -94,7 +94,7 @@ def test_mutated_export_requests_never_get_a_5xx(client, paper_scenario):
         "origin": {"lat": 47.0, "lon": 8.0, "alt": 400.0},
         "format": "plan",
         "max_items": 200,
-        "end": "rtl",
+        "end": "loiter",
     }
     rng = random.Random(7)
     # mutate the small fields often, not only the plan's hundreds of path numbers

@@ -1,0 +1,112 @@
+"""The end actions beyond the goal: a straight-in landing and the vehicle's own return home,
+checked against bounds, zones and terrain on hand-made flat scenarios."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from uavplan.mission.endings import LAND_GLIDE_DEG
+from uavplan.mission.geo import GeoFrame, Origin
+from uavplan.mission.waypoints import (
+    MAV_CMD_NAV_LAND,
+    MAV_CMD_NAV_RETURN_TO_LAUNCH,
+    ExportRefused,
+    build_mission,
+)
+from uavplan.validator.synthetic import flat_scenario, hand_plan
+
+ORIGIN = Origin(-33.9, 151.2, 35.0)
+HEIGHT = 200.0  # the path's height above the flat ground, metres
+GOAL_X = 4000.0
+
+
+def straight_plan(**edits):
+    """Due east at 200 m from (500, 2000) to (4000, 2000), in 8 x 4 km of flat ground."""
+    sc = flat_scenario(8000.0, [500, 2000, HEIGHT], [GOAL_X, 2000, HEIGHT], 6)
+    sc["bounds"] = {"x": [0, 8000], "y": [0, 4000], "z": [0, 1000]}
+    for key, value in edits.items():
+        sc[key] = value
+    free = np.column_stack([np.linspace(1000, 3500, 6), np.full(6, 2000.0), np.full(6, HEIGHT)])
+    return hand_plan(sc, free)
+
+
+def local(plan, item) -> np.ndarray:
+    frame = GeoFrame.for_scenario(ORIGIN, plan.scenario)
+    return np.array(frame.to_local(item.lat, item.lon), dtype=float)
+
+
+def test_land_touches_down_where_the_glide_from_the_goal_meets_the_ground():
+    plan = straight_plan()
+    mission = build_mission(plan, ORIGIN, end="land")
+    land = mission.items[-1]
+    assert land.command == MAV_CMD_NAV_LAND
+    ahead = HEIGHT / math.tan(math.radians(LAND_GLIDE_DEG))  # 1902.9 m
+    assert local(plan, land) == pytest.approx([GOAL_X + ahead, 2000.0], abs=0.5)
+    assert land.alt == pytest.approx(0.0, abs=0.2)  # on the ground, which is home's height
+    before = mission.items[-2]  # the slope is flown from the goal
+    assert local(plan, before) == pytest.approx([GOAL_X, 2000.0], abs=0.5)
+    assert any(f"{ahead:.0f} m long" in note for note in mission.notes)
+
+
+def test_land_into_a_no_fly_zone_is_refused_and_forced_says_so():
+    zone = {"x": 5000.0, "y": 2000.0, "radius": 100.0}
+    plan = straight_plan(no_fly_zones=[zone])
+    with pytest.raises(ExportRefused, match=r"end land: .* crosses no_fly_zones\[0\]"):
+        build_mission(plan, ORIGIN, end="land")
+    forced = build_mission(plan, ORIGIN, end="land", force=True)
+    assert any(n.startswith("exported by force although end land") for n in forced.notes)
+    assert forced.items[-1].command == MAV_CMD_NAV_LAND
+
+
+def test_land_beyond_the_bounds_is_refused():
+    plan = straight_plan(bounds={"x": [0, 5000], "y": [0, 4000], "z": [0, 1000]})
+    with pytest.raises(ExportRefused, match="leaves the scenario's bounds"):
+        build_mission(plan, ORIGIN, end="land")
+
+
+def test_land_skimming_a_ridge_short_of_the_touchdown_is_refused():
+    # the glide passes x = 5000 at 200 - 1000 tan 6 = 94.9 m; a 90 m ridge leaves it 4.9 m over
+    ridge = {"x": 5000.0, "y": 2000.0, "height": 90.0, "sx": 60.0, "sy": 3000.0}
+    plan = straight_plan(terrain={"type": "peaks", "cell": 10.0, "peaks": [ridge]})
+    with pytest.raises(
+        ExportRefused, match=r"passes [0-9] m over the terrain at \((49|50)[0-9]{2}, 2000\)"
+    ):
+        build_mission(plan, ORIGIN, end="land")
+
+
+def test_land_on_a_hillside_is_refused():
+    hill = {"x": 6600.0, "y": 2000.0, "height": 150.0, "sx": 600.0, "sy": 3000.0}
+    plan = straight_plan(terrain={"type": "peaks", "cell": 10.0, "peaks": [hill]})
+    with pytest.raises(ExportRefused, match="on ground that rises or falls"):
+        build_mission(plan, ORIGIN, end="land")
+
+
+def test_rtl_through_a_zone_is_refused():
+    # the path bows north round a zone that sits on the straight line home
+    sc_zone = {"x": 2250.0, "y": 2000.0, "radius": 300.0}
+    sc = flat_scenario(8000.0, [500, 2000, HEIGHT], [GOAL_X, 2000, HEIGHT], 6)
+    sc["bounds"] = {"x": [0, 8000], "y": [0, 4000], "z": [0, 1000]}
+    sc["no_fly_zones"] = [sc_zone]
+    sc["uav"]["max_curvature"] = 0.01
+    free = np.column_stack(
+        [np.linspace(1000, 3500, 6), [2300, 2800, 2900, 2900, 2800, 2300], np.full(6, HEIGHT)]
+    )
+    plan = hand_plan(sc, free)
+    assert plan.feasible
+    with pytest.raises(ExportRefused, match=r"end rtl: .* crosses no_fly_zones\[0\] \(600 m"):
+        build_mission(plan, ORIGIN, end="rtl")
+    assert build_mission(plan, ORIGIN, end="loiter").items  # the plan itself is fine
+
+
+def test_rtl_notes_the_altitude_its_straight_return_needs():
+    hill = {"x": 2000.0, "y": 2000.0, "height": 120.0, "sx": 400.0, "sy": 400.0}
+    plan = straight_plan(terrain={"type": "peaks", "cell": 10.0, "peaks": [hill]})
+    mission = build_mission(plan, ORIGIN, end="rtl")
+    assert mission.items[-1].command == MAV_CMD_NAV_RETURN_TO_LAUNCH
+    need = plan.scenario.terrain_map.height(np.linspace(500, 4000, 3501), np.full(3501, 2000.0))
+    home = float(plan.scenario.terrain_map.height(500.0, 2000.0))
+    want = need.max() + plan.scenario.uav.min_clearance - home  # about 130 m
+    (note,) = [n for n in mission.notes if "RTL altitude" in n]
+    assert f"at least {want:.0f} m above home" in note
