@@ -8,8 +8,12 @@ shorter window could not matter (within a second of flight the aircraft absorbs 
 metres of cross-track error); no longer one hides a weave or a kink, whose turn shows at full
 strength in the shortest window that spans it.  What the aircraft achieves there is its envelope
 (:mod:`validator.envelope`) at the altitude flown, turned into ground terms with the ground speed
-flown there: the tightest ground radius is ``R_min (gs / tas)^2`` (downwind a turn is wider), the
-steepest ground climb ``atan(tas sin(gamma_max) / gs)``.  A stretch is flagged where the demand
+flown there: the tightest ground radius is ``R_min (gs / tas)^2 / cos(crab)`` (downwind a turn
+is wider; the ground track of a turn at heading rate w bends at ``w tas cos(crab) / gs^2``, the
+crab the angle between the air and the ground velocity, which a crosswind makes large: in a
+35 m/s crosswind at 50 m/s, without the ``cos(crab)`` of 44 degrees, a weave of 249-267 m turns
+passed that the Cessna flew no tighter than 344 m), the steepest ground climb
+``atan(tas sin(gamma_max) / gs)``.  A stretch is flagged where the demand
 exceeds that by more than ``RADIUS_SLACK`` (radius) or ``ANGLE_SLACK_DEG`` (angles); ``asked``
 is the path's tightest radius (steepest angle) in the stretch, ``achieved`` the aircraft's
 limit there, and ``flown`` what the flight did over it (the tightest radius of its ground
@@ -58,6 +62,7 @@ from uavplan.validator.flight import FlightLog
 from uavplan.validator.reference import ReferencePath
 
 WINDOW_S = 1.0
+COS_CRAB_MIN = 0.1  # a crab beyond 84 degrees: a wind about as fast as the aircraft
 WINDOW_STEPS = 3
 RADIUS_SLACK = 0.02
 ANGLE_SLACK_DEG = 0.25
@@ -69,6 +74,7 @@ RESERVE_MIN = 30.0
 BOUNDS_SLACK_M = 0.01
 TRACK_ROWS = 2000
 TURN_RATE_WINDOW_S = 1.0
+COS_CRAB_MIN = 0.1  # a crab beyond 84 degrees: a wind about as fast as the aircraft
 
 # Tracking tolerance (see tracking_tolerance)
 CROSS_RADIUS_FRACTION = 0.1
@@ -112,7 +118,7 @@ def build_report(
     d = log.array()
     unit = scenario.metres_per_unit
     tol = tracking_tolerance(profile, acceptance_radius_m)
-    found = _path_demands(profile, ref, d, origin_alt, unit)
+    found = _path_demands(profile, ref, d, origin_alt, unit, conditions.wind_vector_ms)
     found += _tracking(d, ref, tol, unit)
     deviation = None
     if plan_altitude_slack_m is not None:
@@ -176,11 +182,13 @@ def _r(v: float, digits: int = 2) -> float:
 
 
 # -- what the path asks against what the aircraft achieves ------------------------------------
-def _path_demands(profile, ref: ReferencePath, d, origin_alt, unit) -> list[dict]:
-    """``curvature``, ``climb`` and ``dive`` stretches of the path (see the module docstring)."""
+def _path_demands(profile, ref: ReferencePath, d, origin_alt, unit, wind_en) -> list[dict]:
+    """``curvature``, ``climb`` and ``dive`` stretches of the path (see the module docstring);
+    ``wind_en`` the mean wind (east, north) in m/s."""
     s = ref.s
     flown_s = np.maximum.accumulate(d["s"])
     cruise = profile["cruise_speed_mps"]
+    d = d | {"cos_crab": _cos_crab(d, wind_en)}
 
     def along(column, default):  # a flight column at each path sample (the unflown part: default)
         values = np.interp(s, flown_s, d[column])
@@ -189,7 +197,8 @@ def _path_demands(profile, ref: ReferencePath, d, origin_alt, unit) -> list[dict
     gs = np.maximum(along("ground_speed_true", cruise), 1.0)
     tas = np.maximum(along("airspeed", cruise), 1.0)
     limits = limits_at(profile, along("z", ref.points[:, 2]) + origin_alt)  # at the height flown
-    radius_ok = limits["min_turn_radius_m"] * (gs / tas) ** 2 * (1 - RADIUS_SLACK)
+    cos_crab = np.maximum(along("cos_crab", 1.0), COS_CRAB_MIN)
+    radius_ok = limits["min_turn_radius_m"] * (gs / tas) ** 2 / cos_crab * (1 - RADIUS_SLACK)
     climb_ok = np.degrees(np.arctan(tas * np.sin(np.radians(limits["max_climb_deg"])) / gs))
     dive_ok = np.degrees(np.arctan(tas * np.sin(np.radians(limits["max_dive_deg"])) / gs))
     heading = np.unwrap(ref.heading)
@@ -237,6 +246,15 @@ def _path_demands(profile, ref: ReferencePath, d, origin_alt, unit) -> list[dict
             item["flown_airspeed_mps"] = None if speed is None else _r(speed)
             found.append(item)
     return found
+
+
+def _cos_crab(d, wind_en) -> np.ndarray:
+    """The cosine of the angle between the ground and the air velocity (horizontal), each row:
+    the air velocity is the ground velocity less the wind."""
+    gx, gy = d["ground_speed"] * np.sin(d["course"]), d["ground_speed"] * np.cos(d["course"])
+    ax, ay = gx - wind_en[0], gy - wind_en[1]
+    norm = np.maximum(np.hypot(gx, gy) * np.hypot(ax, ay), 1e-9)
+    return (gx * ax + gy * ay) / norm
 
 
 def _runs(s: np.ndarray, flag: np.ndarray, reach_m: float) -> list[tuple[int, int]]:

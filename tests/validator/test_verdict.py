@@ -155,6 +155,22 @@ def test_crosswind_is_flown_along_the_ground_path():
     assert report["duration_s"] == pytest.approx(4000 / math.sqrt(50**2 - 20**2), rel=0.05)
 
 
+def test_turns_tighter_than_a_crabbed_aircraft_can_fly_are_curvature_in_a_crosswind():
+    """300 m turns heading east in 35 m/s from the north: crabbed 44 degrees, the c172x's tightest
+    ground turn is R_min (gs / tas)^2 / cos(crab) = R_min sqrt(1 - (35/50)^2), 313 m, not the
+    223 m of R_min (gs / tas)^2, which passed this weave flown no tighter than 430 m."""
+    plan = handmade.weave(133.0)
+    assert 1 / ReferencePath(np.asarray(plan.control_points)).curvature.max() == pytest.approx(
+        300, abs=3
+    )
+    report = validate_plan(plan, AIRCRAFT, conditions=Conditions(0, 35))
+    assert not report["flyable"]
+    turns = only(report, "curvature")
+    assert len(turns) >= 2
+    crabbed = R_MIN * math.sqrt(1 - (35 / 50) ** 2)
+    assert all(v["achieved"] > 0.98 * crabbed and v["flown"] > v["achieved"] for v in turns)
+
+
 def test_same_turbulent_flight_same_report():
     conditions = Conditions(90.0, 5.0, "moderate")
     plan = handmade.weave(30.0)
