@@ -1,13 +1,14 @@
 """The flyability report (docs/design.md section 8) from a flight log, judged against the scenario.
 
 What the path asks, against what the aircraft achieves where it flew (``curvature``, ``climb``,
-``dive``).  The path's demand is read from its own geometry over windows of
-``WINDOW_S`` seconds of flight and longer (``WINDOW_STEPS`` doublings): the heading change over a
-window is the turn it asks, the height gained over a window's ground distance the climb.  A
-shorter window could not matter (within a second of flight the aircraft absorbs a bend by a few
-metres of cross-track error); no longer one hides a weave or a kink, whose turn shows at full
-strength in the shortest window that spans it.  What the aircraft achieves there is its envelope
-(:mod:`validator.envelope`) at the altitude flown, turned into ground terms with the ground speed
+``dive``). The path's demand is read from its own geometry over windows of ``WINDOW_S`` seconds of
+flight and longer (``WINDOW_STEPS`` doublings, each read at the lengths ``WINDOW_PHASES``): the
+heading change over a window is the turn it asks, the height gained over a window's ground distance
+the climb. A shorter window could not matter (within a second of flight the aircraft absorbs a bend
+by a few metres of cross-track error); no longer one hides a weave or a kink, whose turn shows at
+full strength in the shortest window that spans it.  What the aircraft achieves there is its
+envelope (:mod:`validator.envelope`) at the altitude flown, turned into ground terms with the
+ground speed
 flown there: the tightest ground radius is ``R_min (gs / tas)^2 / cos(crab)`` (downwind a turn
 is wider; the ground track of a turn at heading rate w bends at ``w tas cos(crab) / gs^2``, the
 crab the angle between the air and the ground velocity, which a crosswind makes large: in a
@@ -64,6 +65,10 @@ from uavplan.validator.reference import ReferencePath
 WINDOW_S = 1.0
 COS_CRAB_MIN = 0.1  # a crab beyond 84 degrees: a wind about as fast as the aircraft
 WINDOW_STEPS = 3
+# each doubling read at four lengths: with lengths of 1, 2 and 4 s only, a porpoise of exactly
+# 1 s period gained no height over any window and passed, while one of 2 s, asking half the
+# angle, was a climb
+WINDOW_PHASES = (1.0, 1.25, 1.5, 1.75)
 RADIUS_SLACK = 0.02
 ANGLE_SLACK_DEG = 0.25
 STALL_MARGIN_DEG = 2.0
@@ -204,8 +209,7 @@ def _path_demands(profile, ref: ReferencePath, d, origin_alt, unit, wind_en) -> 
     heading = np.unwrap(ref.heading)
     n = len(s)
     turn_flag, climb_flag, dive_flag = (np.zeros(n, bool) for _ in range(3))
-    for k in range(WINDOW_STEPS):
-        w = cruise * WINDOW_S * 2**k
+    for w in cruise * WINDOW_S * np.outer(2.0 ** np.arange(WINDOW_STEPS), WINDOW_PHASES).ravel():
         j = np.minimum(np.searchsorted(s, s + w), n - 1)
         mid = np.minimum(np.searchsorted(s, s + w / 2), n - 1)  # a window's demand, at its middle
         run = s[j] - s

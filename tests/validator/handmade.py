@@ -85,6 +85,18 @@ def turn(radius: float, y0: float = 0.0):
     return hand_plan(sc, [*before, *arc, *after])
 
 
+def porpoise(period: float, amplitude: float, length: float = 3000.0):
+    """Level east at Z0, the free points every ``period / 2`` alternately ``amplitude`` above and
+    below it, tapered in and out over 20 points."""
+    n = int(length / (period / 2))
+    env = np.minimum(1.0, np.minimum(np.arange(n), n - 1 - np.arange(n)) / 20)
+    x = 500.0 + np.arange(n) * period / 2
+    z = Z0 + np.where(np.arange(n) % 2, 1.0, -1.0) * amplitude * env
+    free = np.column_stack([x, np.zeros(n), z])
+    goal = [float(x[-1]) + 500.0, 0.0, Z0]
+    return hand_plan(_scenario([0, 0, Z0], goal, n, size=goal[0] + 1000.0), free)
+
+
 def through_zones():
     """Straight along x, through a radar circle of 300 m at x = 1500 and across the edge of a
     no-fly zone of 500 m centred 300 m to the side at x = 3000 (200 m deep)."""

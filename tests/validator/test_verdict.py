@@ -171,6 +171,19 @@ def test_turns_tighter_than_a_crabbed_aircraft_can_fly_are_curvature_in_a_crossw
     assert all(v["achieved"] > 0.98 * crabbed and v["flown"] > v["achieved"] for v in turns)
 
 
+@pytest.mark.parametrize("period", [50.0, 100.0])
+def test_a_porpoise_of_one_or_two_seconds_is_a_climb(period):
+    """Free points 12 m above and below the level every half period: the path climbs at up to
+    26 degrees (50 m) and 14 (100 m).  At 50 m, 1 s of the c172x's flight (the shortest window),
+    it gained no height over any window of 1, 2 or 4 s and passed, while the 100 m one, asking
+    half the angle, failed."""
+    report = validate_plan(handmade.porpoise(period, 12.0), AIRCRAFT)
+    assert not report["flyable"]
+    climbs = only(report, "climb")
+    assert climbs
+    assert max(v["asked"] for v in climbs) > 2 * max(v["achieved"] for v in climbs)
+
+
 def test_same_turbulent_flight_same_report():
     conditions = Conditions(90.0, 5.0, "moderate")
     plan = handmade.weave(30.0)
