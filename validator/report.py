@@ -6,23 +6,21 @@ flight and longer (``WINDOW_STEPS`` doublings, each read at the lengths ``WINDOW
 heading change over a window is the turn it asks, the height gained over a window's ground distance
 the climb. A shorter window could not matter (within a second of flight the aircraft absorbs a bend
 by a few metres of cross-track error); no longer one hides a weave or a kink, whose turn shows at
-full strength in the shortest window that spans it.  What the aircraft achieves there is its
-envelope (:mod:`validator.envelope`) at the altitude flown, turned into ground terms with the
-ground speed
-flown there: the tightest ground radius is ``R_min (gs / tas)^2 / cos(crab)`` (downwind a turn
-is wider; the ground track of a turn at heading rate w bends at ``w tas cos(crab) / gs^2``, the
-crab the angle between the air and the ground velocity, which a crosswind makes large: in a
-35 m/s crosswind at 50 m/s, without the ``cos(crab)`` of 44 degrees, a weave of 249-267 m turns
-passed that the Cessna flew no tighter than 344 m), the steepest ground climb
-``atan(tas sin(gamma_max) / gs)``.  A stretch is flagged where the demand
-exceeds that by more than ``RADIUS_SLACK`` (radius) or ``ANGLE_SLACK_DEG`` (angles); ``asked``
-is the path's tightest radius (steepest angle) in the stretch, ``achieved`` the aircraft's
-limit there, and ``flown`` what the flight did over it (the tightest radius of its ground
-track, its mean flight-path angle).  A climb or dive also gives ``limit_airspeed_mps``, the
-cruise speed its limit was probed at, and ``flown_airspeed_mps``, the mean airspeed flown over
-it: an aircraft that slows to its under-speed protection can climb steeper than its limit
-(the Aerosonde flew 9.83 deg of a 10-deg climb at 22.5 m/s on average, its protection speed
-22.4, against 8.04 at cruise), and the verdict still flags it, because it does so on the
+full strength in the shortest window that spans it. What the aircraft achieves there is its envelope
+(:mod:`validator.envelope`) at the altitude flown, turned into ground terms with the ground speed
+flown there: the tightest ground radius is ``R_min (gs / tas)^2 / cos(crab)`` (downwind a turn is
+wider; the ground track of a turn at heading rate w bends at ``w tas cos(crab) / gs^2``, the crab
+the angle between the air and the ground velocity, which a crosswind makes large: in a 35 m/s
+crosswind at 50 m/s, without the ``cos(crab)`` of 44 degrees, a weave of 249-267 m turns passed that
+the Cessna flew no tighter than 344 m), the steepest ground climb ``atan(tas sin(gamma_max) / gs)``.
+A stretch is flagged where the demand exceeds that by more than ``RADIUS_SLACK`` (radius) or
+``ANGLE_SLACK_DEG`` (angles); ``asked`` is the path's tightest radius (steepest angle) in the
+stretch, ``achieved`` the aircraft's limit there, and ``flown`` what the flight did over it (the
+tightest radius of its ground track, its mean flight-path angle). A climb or dive also gives
+``limit_airspeed_mps``, the cruise speed its limit was probed at, and ``flown_airspeed_mps``, the
+mean airspeed flown over it: an aircraft that slows to its under-speed protection can climb steeper
+than its limit (the Aerosonde flew 9.83 deg of a 10-deg climb at 22.5 m/s on average, its protection
+speed 22.4, against 8.04 at cruise), and the verdict still flags it, because it does so on the
 margin the protection keeps.
 
 What the flight did (``tracking``, ``terrain``, ``clearance``, ``no_fly``, ``stall``, ``goal``,
