@@ -308,10 +308,18 @@ def _join_negative_values(argv: list[str]) -> list[str]:
     return joined
 
 
+def _refuse_empty_values(args) -> None:
+    """``--origin=`` or ``--aircraft ''`` is a mistake, not a request for the default."""
+    for name, value in vars(args).items():
+        if value == "":
+            raise UserError(f"{name}: empty; give a value (or leave the option out)")
+
+
 def main(argv: list[str] | None = None) -> int:
     argv = _join_negative_values(sys.argv[1:] if argv is None else list(argv))
     args = build_parser().parse_args(argv)
     try:
+        _refuse_empty_values(args)
         return int(HANDLERS[args.command](args) or 0)
     except UserError as err:
         print(f"uavplan {args.command}: error: {err}", file=sys.stderr)

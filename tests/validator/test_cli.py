@@ -50,6 +50,11 @@ def test_validate_to_stdout_and_exit_1_when_not_flyable(tmp_path, capsys):
         (["--wind", "270/55"], "wind: speed"),
         (["--wind", "400/5"], "wind: direction"),
         (["--turbulence", "storm"], "turbulence"),
+        # an empty value is a mistake, not the default (these used to fly the default)
+        (["--origin="], "origin: empty"),
+        (["--wind="], "wind: empty"),
+        (["--turbulence", ""], "turbulence: empty"),
+        (["--aircraft", ""], "aircraft: empty"),
     ],
 )
 def test_validate_bad_options(plan_file, capsys, extra, needle):
