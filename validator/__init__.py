@@ -48,15 +48,18 @@ def validate_plan(
     ``origin`` places local (0, 0, 0) on the globe (default ``mission.geo.DEFAULT_ORIGIN``), in
     the exporter's frame of the scenario (``mission.geo.GeoFrame.for_scenario``);
     ``progress(sim_seconds_done, sim_seconds_estimated)`` is called about once per simulated
-    minute.  A plan that does not belong to its own scenario is refused (UserError).
+    minute.  A plan that does not belong to its own scenario is refused (UserError); one whose
+    start the aircraft cannot be trimmed at (above its ceiling, say) is not flyable
+    (:func:`validator.report.untrimmed_report`).
 
     With ``mission`` (a ``.waypoints`` or ``.plan`` file's path, or its mission items), the
     exported mission is flown instead of the spline, leg by leg as an autopilot flies it
     (:mod:`validator.mission`), and the report's ``mission`` says so."""
     from uavplan.validator.flight import fly
     from uavplan.validator.reference import ReferencePath
-    from uavplan.validator.report import build_report
+    from uavplan.validator.report import build_report, untrimmed_report
     from uavplan.validator.sim import quiet_stdout
+    from uavplan.validator.start import CannotTrim
 
     if isinstance(plan, dict | str | bytes):
         plan = parse_plan(plan)
@@ -79,8 +82,12 @@ def validate_plan(
         items = load_mission(mission) if isinstance(mission, str | Path) else list(mission)
         points, radii, about = mission_route(items, plan, origin)
         guide = MissionGuide(points, radii)
-    with quiet_stdout():
-        log = fly(profile, guide, frame, clearance_at, progress, conditions)
+    try:
+        with quiet_stdout():
+            log = fly(profile, guide, frame, clearance_at, progress, conditions)
+    except CannotTrim as err:  # valid input the aircraft cannot fly: a verdict, not an error
+        report = untrimmed_report(profile, scenario, ref, origin.alt, conditions, str(err))
+        return report if about is None else {**report, "mission": about}
     if about is None:
         return build_report(profile, scenario, ref, log, origin.alt, conditions)
     report = build_report(

@@ -98,6 +98,9 @@ def _summary(report: dict) -> str:
         verdict += f" (the mission, {report['mission']['waypoints']} waypoints)"
     kinds = sorted({v["limit"] for v in report["violations"]})
     e = report["errors"]
+    if e is None:  # never flown
+        why = report["violations"][0]["reason"]
+        return f"{report['aircraft']}: {verdict} ({report['end']}: {why})"
     errors = f"cross-track max {e['cross_track_max_m']} m, altitude max {e['altitude_max_m']} m"
     if "plan_deviation" in report:
         off = report["plan_deviation"]

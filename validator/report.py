@@ -137,7 +137,6 @@ def build_report(
     found.sort(key=lambda v: (v["t_start_s"], v["limit"]))
     cross, alt = np.abs(d["cross_track"]), np.abs(d["alt_error"])
     flown_alt = float(np.mean(d["z"])) + origin_alt
-    at_alt = limits_at(profile, flown_alt)
     report = {
         "aircraft": profile["name"],
         "flyable": not found,
@@ -151,19 +150,7 @@ def build_report(
             "altitude_rms_m": _r(math.sqrt(np.mean(alt**2))),
         },
         "tolerance": tol,
-        "limits": {
-            "planned": {
-                "min_turn_radius_m": _r(unit / scenario.uav.max_curvature),
-                "max_climb_deg": scenario.uav.max_climb_deg,
-                "max_dive_deg": scenario.uav.max_climb_deg,
-            },
-            "path": {
-                "min_turn_radius_m": _radius(ref.curvature.max()),
-                "max_climb_deg": _r(math.degrees(max(ref.gamma.max(), 0.0))),
-                "max_dive_deg": _r(math.degrees(max(-ref.gamma.min(), 0.0))),
-            },
-            "aircraft": {k: _r(v) for k, v in at_alt.items()} | {"altitude_m": _r(flown_alt)},
-        },
+        "limits": _limits(profile, scenario, ref, flown_alt),
         "exposure": _exposure(d, scenario, unit),
         "clearance_min": _r(float(d["clearance"].min()) / unit, 4 if unit > 1 else 2),
         "violations": found,
@@ -173,6 +160,51 @@ def build_report(
     if deviation is not None:
         report["plan_deviation"] = deviation
     return report
+
+
+def untrimmed_report(profile, scenario, ref: ReferencePath, origin_alt, conditions, reason) -> dict:
+    """The report of a flight that never began: JSBSim found no trim for the aircraft at its
+    cruise speed at the start (above its ceiling, say).  Not flyable, with a ``goal`` item at the
+    start whose ``achieved`` is the whole path's length left unflown; the flight's own figures
+    (errors, exposure, clearance, fuel) are None, as nothing was flown."""
+    unit = scenario.metres_per_unit
+    start = ref.points[0]
+    item = _item("goal", np.zeros(1), 0, 0, start, unit, 0.0, ref.length)
+    item["reason"] = reason
+    return {
+        "aircraft": profile["name"],
+        "flyable": False,
+        "end": "untrimmed",
+        "duration_s": 0.0,
+        "conditions": conditions.as_dict(),
+        "errors": None,
+        "tolerance": tracking_tolerance(profile, 0.0),
+        "limits": _limits(profile, scenario, ref, float(start[2]) + origin_alt),
+        "exposure": None,
+        "clearance_min": None,
+        "violations": [item],
+        "track": [],
+    }
+
+
+def _limits(profile, scenario, ref: ReferencePath, altitude_msl: float) -> dict:
+    """What the scenario allowed, what the path asks, and the aircraft's envelope at
+    ``altitude_msl``."""
+    unit = scenario.metres_per_unit
+    at_alt = limits_at(profile, altitude_msl)
+    return {
+        "planned": {
+            "min_turn_radius_m": _r(unit / scenario.uav.max_curvature),
+            "max_climb_deg": scenario.uav.max_climb_deg,
+            "max_dive_deg": scenario.uav.max_climb_deg,
+        },
+        "path": {
+            "min_turn_radius_m": _radius(ref.curvature.max()),
+            "max_climb_deg": _r(math.degrees(max(ref.gamma.max(), 0.0))),
+            "max_dive_deg": _r(math.degrees(max(-ref.gamma.min(), 0.0))),
+        },
+        "aircraft": {k: _r(v) for k, v in at_alt.items()} | {"altitude_m": _r(altitude_msl)},
+    }
 
 
 def _radius(curvature: float) -> float | None:

@@ -96,6 +96,11 @@ def crab_heading(track: float, airspeed: float, wind_en) -> float:
     return track + math.asin(max(-1.0, min(1.0, -cross / airspeed)))
 
 
+class CannotTrim(UserError):
+    """No trim at the start: the aircraft cannot fly there (validate_plan reports it not
+    flyable)."""
+
+
 def _jsbsim_trim(sim, x, y, z, heading, gamma, speed) -> tuple[float, float]:
     for g in (gamma, 0.0):
         sim.set_ic(x, y, z, heading, g, speed)
@@ -107,8 +112,8 @@ def _jsbsim_trim(sim, x, y, z, heading, gamma, speed) -> tuple[float, float]:
             continue
         return sim.read("fcs/throttle-cmd-norm"), sim.read("fcs/elevator-cmd-norm")
     altitude = sim.origin.alt + z
-    raise UserError(
-        f"aircraft: JSBSim cannot trim {sim.profile['name']} at {speed} m/s at the start, "
+    raise CannotTrim(
+        f"JSBSim cannot trim {sim.profile['name']} at {speed} m/s at the start, "
         f"{altitude:.0f} m above MSL (origin altitude + start z)"
     )
 

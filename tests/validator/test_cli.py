@@ -40,6 +40,14 @@ def test_validate_to_stdout_and_exit_1_when_not_flyable(tmp_path, capsys):
     assert not report["flyable"] and "climb" in captured.err
 
 
+def test_validate_above_the_aircraft_ceiling_is_not_flyable_exit_1(plan_file, tmp_path, capsys):
+    out = tmp_path / "report.json"
+    argv = ["validate", str(plan_file), "--origin", "47,8,9000", "--out", str(out)]
+    assert main(argv) == 1
+    one_line_error(capsys, "NOT flyable (untrimmed: JSBSim cannot trim c172x")
+    assert json.loads(out.read_text())["flyable"] is False
+
+
 @pytest.mark.parametrize(
     ("extra", "needle"),
     [

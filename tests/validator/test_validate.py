@@ -6,7 +6,6 @@ import numpy as np
 import pytest
 from uavplan.aircraft import load_profile
 from uavplan.mission.geo import Origin
-from uavplan.planner.errors import UserError
 from uavplan.validator import validate_plan
 from uavplan.validator.conditions import STILL_AIR
 from uavplan.validator.envelope import limits_at
@@ -139,9 +138,17 @@ def test_stall_ends_the_flight_and_is_named(gentle_plan):
     assert report["duration_s"] < 5.0
 
 
-def test_untrimmable_start_is_a_user_error(gentle_plan):
-    with pytest.raises(UserError, match="cannot trim c172x"):
-        validate_plan(gentle_plan, "c172x", origin=Origin(47.0, 8.0, 12000.0))
+def test_an_untrimmable_start_is_not_flyable(gentle_plan):
+    """At 12 000 m above MSL the c172x cannot be trimmed at cruise: valid input, and the answer
+    is no (it used to be refused as bad input, exit 2)."""
+    report = validate_plan(gentle_plan, "c172x", origin=Origin(47.0, 8.0, 12000.0))
+    assert not report["flyable"] and report["end"] == "untrimmed"
+    (goal,) = report["violations"]
+    assert goal["limit"] == "goal" and "cannot trim c172x" in goal["reason"]
+    length = ReferencePath(np.asarray(gentle_plan.control_points)).length
+    assert goal["achieved"] == pytest.approx(length, abs=0.01)  # the whole path left unflown
+    assert report["errors"] is None and report["track"] == []
+    json.dumps(report)
 
 
 def test_steep_climb_at_4000_m_nears_the_stall_angle():

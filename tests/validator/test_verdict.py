@@ -195,8 +195,8 @@ def test_same_turbulent_flight_same_report():
 def test_no_output_files_and_nothing_on_stdout(tmp_path, capfd, monkeypatch):
     monkeypatch.chdir(tmp_path)
     # a start JSBSim cannot trim prints its complaints on stdout: they must not show
-    with pytest.raises(UserError, match="cannot trim"):
-        validate_plan(handmade.weave(30.0), AIRCRAFT, origin=Origin(47.0, 8.0, 12000.0))
+    high = validate_plan(handmade.weave(30.0), AIRCRAFT, origin=Origin(47.0, 8.0, 12000.0))
+    assert "cannot trim" in high["violations"][0]["reason"]
     validate_plan(handmade.weave(30.0), AIRCRAFT)
     assert capfd.readouterr().out == ""
     assert os.listdir(tmp_path) == []

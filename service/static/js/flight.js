@@ -85,7 +85,7 @@ export function showReport(report, unit) {
   }
   for (const [k, v] of Object.entries(report.exposure ?? {}))
     flown.push(row([`inside ${k}`, fmt(v), unit]));
-  if (report.clearance_min !== undefined)
+  if (report.clearance_min != null)
     flown.push(row(["least clearance", fmt(report.clearance_min), unit]));
   for (const [kind, u] of [
     ["fuel", "kg"],
@@ -102,16 +102,17 @@ export function showReport(report, unit) {
       );
   }
   if (flown.length) table(box, "The flight", null, flown);
-  const e = report.errors;
-  table(
-    box,
-    "Tracking errors",
-    ["", "max", "rms"],
-    [
-      row(["cross-track", `${fmt(e.cross_track_max_m)} m`, `${fmt(e.cross_track_rms_m)} m`]),
-      row(["altitude", `${fmt(e.altitude_max_m)} m`, `${fmt(e.altitude_rms_m)} m`]),
-    ],
-  );
+  const e = report.errors; // null when the flight never began (no trim at the start)
+  if (e)
+    table(
+      box,
+      "Tracking errors",
+      ["", "max", "rms"],
+      [
+        row(["cross-track", `${fmt(e.cross_track_max_m)} m`, `${fmt(e.cross_track_rms_m)} m`]),
+        row(["altitude", `${fmt(e.altitude_max_m)} m`, `${fmt(e.altitude_rms_m)} m`]),
+      ],
+    );
   const L = report.limits;
   const limits = [
     ["min_turn_radius_m", "min turn radius", "m"],
