@@ -190,9 +190,23 @@ def plan_document(problem: PathProblem, result, seeding=None) -> dict:
         "path": path.tolist(),
         "history": thin_history(result.history).tolist(),
         "init": "random" if seeding is None else "routes",
-        "route_stage": None if seeding is None else seeding.document(),
+        "route_stage": None if seeding is None else _stage_document(seeding, result),
         "polish": None if seeding is None else seeding.polish,
     }
+
+
+def _stage_document(seeding, result) -> dict:
+    """``route_stage``: where the grid found no way but the run found a feasible path anyway,
+    its ``blocked`` message says so instead of "no feasible path" (a zone whose edge lies 1 m
+    from the start, grown on the grid, closed every forward way, and the plan read "feasible"
+    beside "no feasible path")."""
+    doc = seeding.document()
+    blocked = doc.get("blocked")
+    if blocked and result.feasible:
+        why = blocked["message"].removeprefix("no feasible path: ")
+        message = f"the route stage's grid found no corridor ({why}); the unseeded run found a way"
+        doc["blocked"] = {**blocked, "message": message}
+    return doc
 
 
 def thin_history(history: np.ndarray, points: int = HISTORY_POINTS) -> np.ndarray:

@@ -38,7 +38,7 @@ def plan_command(args) -> int:
         file=sys.stderr,
     )
     blocked = (doc.get("route_stage") or {}).get("blocked")
-    if blocked:
+    if blocked and not doc["feasible"]:
         print(f"{scenario.name}: {blocked['message']}", file=sys.stderr)
     return 0 if flown_feasible(doc) else 1
 

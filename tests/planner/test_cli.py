@@ -94,3 +94,22 @@ def test_missing_file_and_absurd_budget_are_one_line_errors(tmp_path):
     for budget in ("0", "1e9", "100000000000"):
         r = uavplan("plan", "--max-fe", budget)
         assert r.returncode == 2 and "--max-fe" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_a_feasible_plan_is_never_printed_beside_no_feasible_path(tmp_path, paper_dict):
+    """A zone whose edge lies 1 m from the start, across the way to the goal: grown on the
+    route grid it closes every forward way, but the unseeded run still finds a feasible path,
+    and the stage's message must not contradict it."""
+    start = paper_dict["start"]
+    goal = paper_dict["goal"]
+    dx, dy = goal["x"] - start["x"], goal["y"] - start["y"]
+    norm = (dx * dx + dy * dy) ** 0.5
+    centre = {"x": start["x"] + 20.001 * dx / norm, "y": start["y"] + 20.001 * dy / norm}
+    paper_dict["no_fly_zones"].append({**centre, "radius": 20.0})
+    path, out = tmp_path / "near.json", tmp_path / "plan.json"
+    path.write_text(json.dumps(paper_dict))
+    r = uavplan("plan", str(path), "--max-fe", "4000", "--out", str(out))
+    doc = json.loads(out.read_text())
+    assert doc["feasible"] and doc["route_stage"]["blocked"], r.stderr
+    assert r.returncode == 0 and "no feasible path" not in r.stderr
+    assert "the unseeded run found a way" in doc["route_stage"]["blocked"]["message"]
