@@ -34,6 +34,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from scipy.interpolate import BSpline
 from uavplan.planner.path import SplineBasis, clamped_knots
 from uavplan.planner.problem import TERMS, PathProblem
 from uavplan.planner.violations import worst_point_on_leg
@@ -41,6 +42,11 @@ from uavplan.planner.violations import worst_point_on_leg
 DENSE_FACTOR = 10
 MAX_DENSE = 100_000
 TOLERANCE_M = 0.01
+# the shape's breaches: curvature more than 1 % above the limit (a radius 1 % short), a climb
+# more than 0.1 degree steeper; below them the optimum's rest on its limits (a climb chord at
+# exactly 5 degrees whose tangent reaches 5.05) is no breach a vehicle could tell
+CURVATURE_SLACK = 0.01
+CLIMB_SLACK_DEG = 0.1
 
 
 def dense_count(problem: PathProblem, ctrl: np.ndarray) -> int:
@@ -64,12 +70,17 @@ def flown_check(problem: PathProblem, ctrl) -> dict:
     samples = problem.basis.values @ ctrl
     no_fly, no_fly_at, zone = _no_fly_depth(problem.no_fly_circles, dense)
     terrain, terrain_at = _terrain_depth(problem, dense)
+    curvature, curvature_at, climb, climb_at = _shape_excess(problem, ctrl, n)
     return {
         "no_fly": no_fly,
         "no_fly_at": no_fly_at,
         "no_fly_zone": zone,
         "terrain": terrain,
         "terrain_at": terrain_at,
+        "curvature": curvature,
+        "curvature_at": curvature_at,
+        "climb": climb,
+        "climb_at": climb_at,
         "exposure": problem.exposure(dense),
         "max_deviation": max_deviation(dense[:, :2], samples[:, :2]),
         "samples": n,
@@ -98,7 +109,46 @@ def breaches(check: dict, metres_per_unit: float, unit: str) -> list[str]:
             f"passes {check['terrain']:.3g} {unit} below the terrain clearance at "
             f"({x:.6g}, {y:.6g}, z {z:.4g})"
         )
+    if check.get("curvature", 0.0) > CURVATURE_SLACK:
+        x, y = check["curvature_at"][:2]
+        excess = check["curvature"]
+        how = f"{100 * excess:.3g} %" if excess < 1 else f"{1 + excess:.3g} times"
+        out.append(f"bends {how} tighter than uav.max_curvature allows at ({x:.6g}, {y:.6g})")
+    if check.get("climb", 0.0) > CLIMB_SLACK_DEG:
+        x, y, z = check["climb_at"]
+        out.append(
+            f"climbs or dives {check['climb']:.3g} degrees steeper than uav.max_climb_deg at "
+            f"({x:.6g}, {y:.6g}, z {z:.4g})"
+        )
     return out
+
+
+def _shape_excess(problem: PathProblem, ctrl: np.ndarray, n: int):
+    """The worst excess of the spline's curvature over ``uav.max_curvature`` (a fraction of
+    the limit) and of its climb or dive angle over ``uav.max_climb_deg`` (degrees), each with
+    its point (None where the limit holds), read from the analytic derivatives at ``n``
+    uniform parameters and at every knot: a cubic's curvature can peak at a knot between two
+    samples (on a generated maze, 5.4 % above the limit at u = 7/12, with every sample within
+    it)."""
+    degree = min(3, len(ctrl) - 1)
+    knots = clamped_knots(len(ctrl), degree)
+    u = np.union1d(np.linspace(0.0, 1.0, n), knots)
+    spline = BSpline(knots, ctrl, degree)
+    d1 = spline.derivative(1)(u)
+    d2 = spline.derivative(2)(u) if degree >= 2 else np.zeros_like(d1)
+    speed = np.linalg.norm(d1, axis=1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        bend = np.where(speed > 0, np.linalg.norm(np.cross(d1, d2), axis=1) / speed**3, 0.0)
+        angle = np.degrees(np.arctan2(np.abs(d1[:, 2]), np.hypot(d1[:, 0], d1[:, 1])))
+    uav = problem.scenario.uav
+    over = bend / uav.max_curvature - 1.0
+    steep = angle - uav.max_climb_deg
+    out = []
+    for excess in (over, steep):
+        k = int(np.argmax(excess))
+        worst = float(excess[k])
+        out += [worst, spline(u[k]).tolist()] if worst > 0 else [0.0, None]
+    return tuple(out)
 
 
 def _no_fly_depth(zones: np.ndarray, dense: np.ndarray):

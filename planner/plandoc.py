@@ -98,6 +98,10 @@ class FlownCheck(BaseModel):
     no_fly_zone: int | None = Field(default=None, ge=0)
     terrain: Finite = Field(ge=0)
     terrain_at: Vec3 | None = None
+    curvature: Finite = Field(default=0.0, ge=0)  # absent in documents written before it
+    curvature_at: Vec3 | None = None
+    climb: Finite = Field(default=0.0, ge=0)
+    climb_at: Vec3 | None = None
     exposure: Exposure
     max_deviation: Finite = Field(ge=0)
     samples: int = Field(ge=2)
@@ -152,14 +156,45 @@ def summary(doc: dict) -> str:
 
 
 def flown_warning(doc: dict) -> str:
-    """``"; WARNING: the flown spline ..."`` when the densely checked spline breaks no-fly or
-    terrain (whatever the samples say); empty otherwise (and for documents without the check)."""
-    breaks = flown_breaches(doc)
-    if not breaks:
-        return ""
+    """``"; WARNING: the flown spline ..."`` when the densely checked spline breaks a hard
+    constraint (whatever the samples say), and ``"; NOTE: ..."`` when it flies markedly longer
+    inside threat circles than the samples the cost reads; empty otherwise (and for documents
+    without the check)."""
     # more samples help only a path whose samples keep clear: an infeasible one breaks at them
     hint = " (raise path.samples)" if doc["feasible"] else ""
-    return f"; WARNING: the flown spline {' and '.join(breaks)} between samples{hint}"
+    breaks = flown_breaches(doc)
+    out = (
+        f"; WARNING: the flown spline {' and '.join(breaks)} between samples{hint}"
+        if breaks
+        else ""
+    )
+    more = flown_exposure_excess(doc)
+    if more:
+        unit = doc["scenario"]["unit"]
+        said = ", ".join(f"{v:.3g} {unit} inside {k} circles" for k, v in more.items())
+        read = ", ".join(f"{doc['exposure'][k]:.3g} {unit}" for k in more)
+        hint = "" if breaks else hint  # said once
+        out += f"; NOTE: between samples the flown spline flies {said} (the samples: {read}){hint}"
+    return out
+
+
+def flown_exposure_excess(doc: dict) -> dict[str, float]:
+    """Each threat kind whose flown exposure (``flown_check.exposure``) exceeds the samples'
+    (``exposure``, what the cost's legs read) by more than 10 % and 100 m: its flown length.  A
+    path whose samples keep 1.2 m outside a radar circle flew 1.78 km inside it, and the plan
+    read "radar 0, exposure radar 0 km"."""
+    check = doc.get("flown_check")
+    if not check:
+        return {}
+    mpu = 1000.0 if doc["scenario"]["unit"] == "km" else 1.0
+    return {
+        k: v
+        for k, v in check["exposure"].items()
+        if v - doc["exposure"][k] > max(0.1 * doc["exposure"][k], EXPOSURE_SLACK_M / mpu)
+    }
+
+
+EXPOSURE_SLACK_M = 100.0
 
 
 def flown_breaches(doc: dict) -> list[str]:

@@ -3,6 +3,7 @@ import subprocess
 import sys
 
 import pytest
+from uavplan.planner.plandoc import flown_feasible
 
 from .conftest import flat_scenario
 
@@ -111,5 +112,6 @@ def test_a_feasible_plan_is_never_printed_beside_no_feasible_path(tmp_path, pape
     r = uavplan("plan", str(path), "--max-fe", "4000", "--out", str(out))
     doc = json.loads(out.read_text())
     assert doc["feasible"] and doc["route_stage"]["blocked"], r.stderr
-    assert r.returncode == 0 and "no feasible path" not in r.stderr
+    assert "no feasible path" not in r.stderr
+    assert r.returncode == (0 if flown_feasible(doc) else 1)  # the flown check decides
     assert "the unseeded run found a way" in doc["route_stage"]["blocked"]["message"]

@@ -109,6 +109,54 @@ def test_the_arch_well_sampled_sees_the_zone_itself_and_agrees():
     assert plan.flown_check.samples == 2010
 
 
+def test_the_arch_bends_tighter_at_its_top_than_its_samples_say():
+    """The arch's curvature |r' x r''| / |r'|^3 peaks at its top, u = 1/2: r' = (150, 0),
+    r'' = (0, -600), so 90 000 / 150^3 = 1/37.5 per km; at the samples u = 1/3, 2/3 it is
+    100 000 / (500/3)^3 = 0.0216 and at the ends 0.0067.  A limit of 0.025 (a 40 km radius) holds
+    at every sample and is broken by 1/(37.5 * 0.025) - 1 = 6.67 % at the top."""
+    doc = bezier_scenario(zone=None)
+    doc["uav"]["max_curvature"] = 0.025
+    plan = hand_laid_plan(parse_scenario(doc), ARCH_FREE)
+    assert plan.feasible and plan.constraints.curvature == 0
+    assert plan.flown_check.curvature == pytest.approx(1 / (37.5 * 0.025) - 1, abs=1e-9)
+    assert plan.flown_check.curvature_at == pytest.approx([50.0, 75.0, 0.5], abs=1e-9)
+    doc = plan.model_dump(mode="json")
+    assert not flown_feasible(doc)
+    assert "bends 6.67 % tighter than uav.max_curvature allows at (50, 75)" in summary(doc)
+
+
+def test_a_hump_climbs_steeper_at_its_foot_than_its_first_leg():
+    """x = 100 u, z = 0.5 + 0.9 u (1 - u) (control heights 0.5, 0.8, 0.8, 0.5): the tangent at
+    the start climbs atan(0.9 / 100) = 0.516 degrees, the first sampled leg (to u = 1/3, 0.2 km
+    up over 33.3 km) atan(0.006) = 0.344.  A limit of 0.4 degrees holds on the legs and is
+    broken by 0.116 at the foot (more than the 0.1 degree slack)."""
+    doc = bezier_scenario(zone=None)
+    doc["goal"] = {"x": 100, "y": 0, "z": 0.5}
+    doc["uav"]["max_climb_deg"] = 0.4
+    free = [[100 / 3, 0.0, 0.8], [200 / 3, 0.0, 0.8]]
+    plan = hand_laid_plan(parse_scenario(doc), free)
+    assert plan.feasible and plan.constraints.climb == 0
+    foot = np.degrees(np.arctan(0.9 / 100))
+    assert plan.flown_check.climb == pytest.approx(foot - 0.4, abs=1e-9)
+    at = plan.flown_check.climb_at
+    assert at[0] in (pytest.approx(0.0, abs=1e-9), pytest.approx(100.0, abs=1e-9))
+    (broken,) = breaches(plan.flown_check.model_dump(), 1000.0, "km")
+    assert broken.startswith("climbs or dives 0.116 degrees steeper than uav.max_climb_deg")
+
+
+def test_a_flown_exposure_the_samples_miss_is_noted():
+    """The arch's top (50, 75) flies 2 km into a radar circle centred 8 above it, r 10, whose
+    edge the sampled legs (y <= 200/3) keep 16.3 - 10 = 6.3 km from: the cost reads no radar."""
+    doc = bezier_scenario(zone=None)
+    doc["radars"] = [{"x": 50.0, "y": 83.0, "radius": 10.0, "weight": 1.0}]
+    plan = hand_laid_plan(parse_scenario(doc), ARCH_FREE)
+    assert plan.terms.radar == 0 and plan.exposure.radar == 0
+    assert plan.flown_check.exposure.radar > 10  # km: a chord of the circle 2 deep is 12
+    line = summary(plan.model_dump(mode="json"))
+    assert "; NOTE: between samples the flown spline flies" in line
+    assert "inside radar circles (the samples: 0 km)" in line
+
+
 def test_red_12s_flown_spline_enters_zone_0_nearly_a_kilometre():
     problem = PathProblem(load_scenario(RED_12))
     ctrl = np.array(RED_12_CTRL)
