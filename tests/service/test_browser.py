@@ -387,6 +387,26 @@ def test_validation_overlays_the_flown_track_and_violations(page, tmp_path):
 
 @pytest.mark.browser
 @needs_chromium
+def test_a_plan_feasible_on_its_samples_whose_flown_spline_breaks_is_not_shown_good(page, tmp_path):
+    """The arch of tests/planner/test_flown.py under a 40 km turn limit: every sample keeps it,
+    the top bends 6.67 % tighter; the badge must not say plainly "feasible"."""
+    from tests.mission.test_waypoints import hand_laid_plan
+    from tests.planner.test_flown import ARCH_FREE, bezier_scenario
+
+    doc = bezier_scenario(zone=None)
+    doc["uav"]["max_curvature"] = 0.025
+    plan = hand_laid_plan(parse_scenario(doc), ARCH_FREE)
+    assert plan.feasible and plan.flown_check.curvature > 0.01
+    load_file(page, tmp_path, "arch-plan.json", plan.model_dump(mode="json"))
+    badge = wait(page, lambda d: "flown" in by_id(d, "feasible").text and by_id(d, "feasible"))
+    assert badge.text == (
+        "feasible on its samples; the flown spline breaks the curvature limit between them"
+    )
+    assert "bad" in badge.get_attribute("class").split()
+
+
+@pytest.mark.browser
+@needs_chromium
 def test_progress_is_shown_and_cancel_stops_the_plan(page):
     type_into(page, "max-fe", "100000")  # a few seconds of work: time to watch and cancel it
     by_id(page, "plan-btn").click()

@@ -17,6 +17,21 @@ const TERM_NOTES = {
   length: "3D length",
 };
 
+/** The constraints the plan's flown_check says its spline breaks between samples, with the
+ * tolerances of planner.flown.breaches: 1 cm of no-fly or terrain, 1 % of curvature, 0.1° of
+ * climb. */
+function flownBreaks(plan) {
+  const f = plan.flown_check;
+  if (!f) return [];
+  const tol = 0.01 / (plan.scenario.unit === "km" ? 1000 : 1);
+  const out = [];
+  if (f.no_fly > tol) out.push(`no_fly_zones[${f.no_fly_zone}]`);
+  if (f.terrain > tol) out.push("the terrain clearance");
+  if ((f.curvature ?? 0) > 0.01) out.push("the curvature limit");
+  if ((f.climb ?? 0) > 0.1) out.push("the climb limit");
+  return out;
+}
+
 export function showResult(plan) {
   const unit = plan.scenario.unit;
   const cost = $("cost");
@@ -24,8 +39,13 @@ export function showResult(plan) {
   cost.dataset.value = String(plan.cost);
   $("cost-unit").textContent = unit;
   const badge = $("feasible");
-  badge.textContent = plan.feasible ? "feasible" : `infeasible: λ = ${fmt(plan.violation)}`;
-  badge.className = `badge ${plan.feasible ? "good" : "bad"}`;
+  const breaks = flownBreaks(plan);
+  badge.textContent = !plan.feasible
+    ? `infeasible: λ = ${fmt(plan.violation)}`
+    : breaks.length
+      ? `feasible on its samples; the flown spline breaks ${breaks.join(", ")} between them`
+      : "feasible";
+  badge.className = `badge ${plan.feasible && !breaks.length ? "good" : "bad"}`;
   const stage = plan.route_stage;
   const start =
     plan.init === "routes" && stage
