@@ -140,6 +140,9 @@ class PlanDocument(BaseModel):
         return self
 
 
+EXPOSURE_SLACK_M = 100.0  # with 10 %: the flown exposure beyond the samples' that is noted
+
+
 def summary(doc: dict) -> str:
     """The plan in one line: cost and its terms, exposure, feasibility (with the broken
     constraints), e.g. ``cost 1060.5 (radar 6.7, artillery 0, length 1053.8), exposure radar
@@ -192,9 +195,6 @@ def flown_exposure_excess(doc: dict) -> dict[str, float]:
         for k, v in check["exposure"].items()
         if v - doc["exposure"][k] > max(0.1 * doc["exposure"][k], EXPOSURE_SLACK_M / mpu)
     }
-
-
-EXPOSURE_SLACK_M = 100.0
 
 
 def flown_breaches(doc: dict) -> list[str]:
