@@ -8,14 +8,22 @@ the climb. A shorter window could not matter (within a second of flight the airc
 by a few metres of cross-track error); no longer one hides a weave or a kink, whose turn shows at
 full strength in the shortest window that spans it. What the aircraft achieves there is its envelope
 (:mod:`validator.envelope`) at the altitude flown, turned into ground terms with the ground speed
-flown there: the tightest ground radius is ``R_min (gs / tas)^2 / cos(crab)`` (downwind a turn is
-wider; the ground track of a turn at heading rate w bends at ``w tas cos(crab) / gs^2``, the crab
-the angle between the air and the ground velocity, which a crosswind makes large: in a 35 m/s
-crosswind at 50 m/s, without the ``cos(crab)`` of 44 degrees, a weave of 249-267 m turns passed that
-the Cessna flew no tighter than 344 m), the steepest ground climb ``atan(tas sin(gamma_max) / gs)``.
+flown there: the tightest ground radius is ``R_min (gs / V_cruise)^2 / (cos(crab) cos(gamma))``.
+``R_min`` was probed at the cruise airspeed, so the bank limit's lateral acceleration is
+``V_cruise^2 / R_min``; at bank ``phi`` and path angle ``gamma`` the lift turns the air velocity at
+``g cos(gamma) tan(phi)``, and the ground track, at ground speed ``gs``, bends at that times
+``cos(crab) / gs^2``, the crab the angle between the air and the ground velocity.  So a turn flown
+faster is wider: in an 8.2-degree descent the Cessna, at idle, flew 57.4 m/s and a 450 m turn at
+558 m, which the limit read with the airspeed flown (``R_min (gs / tas)^2``, 430 m) passed; and
+downwind a turn is wider, and a crosswind makes the crab large: in a 35 m/s crosswind at 50 m/s,
+without the ``cos(crab)`` of 44 degrees, a weave of 249-267 m turns passed that the Cessna flew no
+tighter than 344 m.  The ground speed, not the airspeed, also keeps the limit steady in gusts,
+which swing the airspeed by metres a second while the ground track moves on.  The steepest ground
+climb is ``atan(tas sin(gamma_max) / gs)``.
 A stretch is flagged where the demand exceeds that by more than ``RADIUS_SLACK`` (radius) or
-``ANGLE_SLACK_DEG`` (angles); ``asked`` is the path's tightest radius (steepest angle) in the
-stretch, ``achieved`` the aircraft's limit there, and ``flown`` what the flight did over it (the
+``ANGLE_SLACK_DEG`` (angles); ``asked`` and ``achieved`` are the path's radius (angle) and the
+aircraft's limit at the stretch's worst point (where the one exceeds the other most), and
+``flown`` what the flight did over it (the
 tightest radius of its ground track, its mean flight-path angle). A climb or dive also gives
 ``limit_airspeed_mps``, the cruise speed its limit was probed at, and ``flown_airspeed_mps``, the
 mean airspeed flown over it: an aircraft that slows to its under-speed protection can climb steeper
@@ -28,10 +36,13 @@ What the flight did (``tracking``, ``terrain``, ``clearance``, ``no_fly``, ``sta
 
 - ``tracking``: cross-track or altitude error beyond the tolerance (:func:`tracking_tolerance`);
   ``asked`` the tolerance, ``achieved`` the worst error (m); ``axis`` says which.
-- ``terrain``: contact (height above the scenario's terrain < 0; the flight ends).
+- ``terrain``: contact (height above the scenario's terrain < 0; at a logged row the flight
+  ends, between two rows, a ridge narrower than the guidance step, it flies on).
 - ``clearance``: flown below the scenario's ``min_clearance``; ``asked`` the clearance asked,
   ``achieved`` the least flown (m).  ``clearance_min`` in the report is the least over the flight.
-- ``no_fly``: the track inside a no-fly zone; ``zone`` its index, ``achieved`` the depth (m).
+  Both read the legs between the logged rows too, cell by cell (:func:`_clearance_between_rows`).
+- ``no_fly``: the track inside a no-fly zone, at a row or on the leg between two;
+  ``zone`` its index, ``achieved`` the depth (m).
 - ``bounds``: the path outside the scenario's bounds (judged on the path: a plan laid along the
   ceiling is flown within ``tracking``'s tolerance of it); ``axis`` x, y or z, ``achieved`` how
   far out (m).
@@ -55,7 +66,7 @@ import math
 import numpy as np
 from scipy.spatial import cKDTree
 from uavplan.mission.waypoints import bounds_excursion
-from uavplan.planner.problem import inside_length
+from uavplan.planner.problem import TERMS, PathProblem, inside_length
 from uavplan.validator.envelope import limits_at
 from uavplan.validator.flight import FlightLog
 from uavplan.validator.reference import ReferencePath
@@ -77,7 +88,6 @@ RESERVE_MIN = 30.0
 BOUNDS_SLACK_M = 0.01
 TRACK_ROWS = 2000
 TURN_RATE_WINDOW_S = 1.0
-COS_CRAB_MIN = 0.1  # a crab beyond 84 degrees: a wind about as fast as the aircraft
 
 # Tracking tolerance (see tracking_tolerance)
 CROSS_RADIUS_FRACTION = 0.1
@@ -120,6 +130,7 @@ def build_report(
     (:func:`_against_plan`), and the report's ``plan_deviation`` says how far it strayed."""
     d = log.array()
     unit = scenario.metres_per_unit
+    d["clearance"] = _clearance_between_rows(d, scenario, unit)
     tol = tracking_tolerance(profile, acceptance_radius_m)
     found = _path_demands(profile, ref, d, origin_alt, unit, conditions.wind_vector_ms)
     found += _tracking(d, ref, tol, unit)
@@ -233,7 +244,9 @@ def _path_demands(profile, ref: ReferencePath, d, origin_alt, unit, wind_en) -> 
     tas = np.maximum(along("airspeed", cruise), 1.0)
     limits = limits_at(profile, along("z", ref.points[:, 2]) + origin_alt)  # at the height flown
     cos_crab = np.maximum(along("cos_crab", 1.0), COS_CRAB_MIN)
-    radius_ok = limits["min_turn_radius_m"] * (gs / tas) ** 2 / cos_crab * (1 - RADIUS_SLACK)
+    # R_min was probed at the cruise airspeed: g tan(bank limit) = cruise^2 / R_min
+    tightest = limits["min_turn_radius_m"] * (gs / cruise) ** 2 / (cos_crab * np.cos(ref.gamma))
+    radius_ok = tightest * (1 - RADIUS_SLACK)
     climb_ok = np.degrees(np.arctan(tas * np.sin(np.radians(limits["max_climb_deg"])) / gs))
     dive_ok = np.degrees(np.arctan(tas * np.sin(np.radians(limits["max_dive_deg"])) / gs))
     heading = np.unwrap(ref.heading)
@@ -254,13 +267,12 @@ def _path_demands(profile, ref: ReferencePath, d, origin_alt, unit, wind_en) -> 
     half = cruise * WINDOW_S / 2  # a stretch reaches half a window out (m)
     point_radius = 1.0 / np.maximum(ref.curvature, 1e-12)
     found = []
-    for i0, i1 in _runs(s, turn_flag, half):
-        k = i0 + int(np.argmin(point_radius[i0 : i1 + 1]))
+    for i0, i1 in _runs(s, turn_flag, half):  # asked and achieved at the same, worst, point
+        k = i0 + int(np.argmin(point_radius[i0 : i1 + 1] / tightest[i0 : i1 + 1]))
         flown = _flown_min_radius(d, s[i0], s[i1])
-        achieved = radius_ok[k] / (1 - RADIUS_SLACK)
         found.append(
             _path_item(
-                "curvature", d, s, i0, i1, ref.points[k], unit, point_radius[k], achieved, flown
+                "curvature", d, s, i0, i1, ref.points[k], unit, point_radius[k], tightest[k], flown
             )
         )
     for name, flag, ok, sign in (
@@ -269,7 +281,7 @@ def _path_demands(profile, ref: ReferencePath, d, origin_alt, unit, wind_en) -> 
     ):
         steep = sign * np.degrees(ref.gamma)
         for i0, i1 in _runs(s, flag, half):
-            k = i0 + int(np.argmax(steep[i0 : i1 + 1]))
+            k = i0 + int(np.argmax(steep[i0 : i1 + 1] - ok[i0 : i1 + 1]))
             flown = _flown_mean(d, "gamma_deg", s[i0], s[i1])
             flown = None if flown is None else sign * flown
             item = _path_item(name, d, s, i0, i1, ref.points[k], unit, steep[k], ok[k], flown)
@@ -413,6 +425,39 @@ def _against_plan(d, ref: ReferencePath, tol, altitude_slack_m, unit):
     return found, deviation
 
 
+def _clearance_between_rows(d, scenario, unit) -> np.ndarray:
+    """Each row's clearance (m), lowered to the least of the legs to its neighbours where a leg
+    dips below the scenario's ``min_clearance``: the rows are a guidance step apart (5 m for the
+    Cessna), and a ridge or a mast narrower than that stood between two rows unseen (a wall 4 m
+    thick and 150 m tall across a path at 100 m passed with a clearance of 99.3 m).  The legs'
+    depth is the planner's own per-leg terrain term, which walks every cell a leg crosses."""
+    clearance = d["clearance"]
+    if len(clearance) < 2:
+        return clearance
+    track = np.column_stack([d["x"], d["y"], d["z"]]) / unit
+    legs = np.stack([track[:-1], track[1:]], axis=1)
+    still = np.zeros_like(legs)  # no speed: no curvature on a lone leg
+    depth = PathProblem(scenario).sampled_terms(legs, still, still)[:, TERMS.index("terrain")]
+    leg = np.where(depth > 0, (scenario.uav.min_clearance - depth) * unit, np.inf)
+    return np.minimum(clearance, np.minimum(np.r_[np.inf, leg], np.r_[leg, np.inf]))
+
+
+def _zone_depth(d, zone, unit) -> np.ndarray:
+    """Each row's depth (m) into ``zone``: its own, or that of the legs to its neighbours where
+    they pass nearer the centre (a zone narrower than a guidance step fits between two rows)."""
+    cx, cy = zone.x * unit, zone.y * unit
+    x, y = d["x"], d["y"]
+    depth = zone.radius * unit - np.hypot(x - cx, y - cy)
+    if len(x) < 2:
+        return depth
+    ax, ay, sx, sy = x[:-1], y[:-1], np.diff(x), np.diff(y)
+    q = sx * sx + sy * sy
+    with np.errstate(invalid="ignore", divide="ignore"):
+        t = np.clip(np.where(q > 0, ((cx - ax) * sx + (cy - ay) * sy) / q, 0.0), 0.0, 1.0)
+    leg = zone.radius * unit - np.hypot(ax + t * sx - cx, ay + t * sy - cy)
+    return np.maximum(depth, np.maximum(np.r_[-np.inf, leg], np.r_[leg, -np.inf]))
+
+
 def _clearance(d, scenario, unit) -> list[dict]:
     t, clearance = d["t"], d["clearance"]
     asked = scenario.uav.min_clearance * unit
@@ -427,7 +472,7 @@ def _clearance(d, scenario, unit) -> list[dict]:
 def _no_fly(d, scenario, unit) -> list[dict]:
     t, out = d["t"], []
     for n, zone in enumerate(scenario.no_fly_zones):
-        depth = zone.radius * unit - np.hypot(d["x"] - zone.x * unit, d["y"] - zone.y * unit)
+        depth = _zone_depth(d, zone, unit)
         for i0, i1 in _stretches(t, depth > 0, 0.0):
             k = i0 + int(np.argmax(depth[i0 : i1 + 1]))
             item = _item("no_fly", t, i0, i1, _flown_point(d, k), unit, 0.0, depth[k])

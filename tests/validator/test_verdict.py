@@ -42,7 +42,18 @@ def test_weave_of_150_m_turns_is_curvature_at_each_turn():
     assert len(turns) == 7
     assert sorted(round(v["x"]) for v in turns)[1:-1] == [1199, 1600, 2000, 2400, 2801]
     assert min(v["asked"] for v in turns) == pytest.approx(150, abs=3)
-    assert all(v["achieved"] == pytest.approx(R_MIN, rel=0.01) for v in turns)
+    # the limit is R_min at the speed flown there: a turn flown faster is wider
+    cruise = load_profile(AIRCRAFT)["cruise_speed_mps"]
+    for v in turns:
+        speed = flown_mean(report, 4, v["t_start_s"], v["t_end_s"])
+        assert v["achieved"] == pytest.approx(R_MIN * (speed / cruise) ** 2, rel=0.01)
+        assert v["achieved"] == pytest.approx(R_MIN, rel=0.03)
+
+
+def flown_mean(report, column, t0, t1):
+    track = np.array(report["track"])
+    rows = (track[:, 0] >= t0) & (track[:, 0] <= t1)
+    return float(track[rows, column].mean())
 
 
 def test_gentle_weave_is_flyable():
@@ -282,3 +293,49 @@ def test_a_path_beyond_the_scenarios_bounds_is_bounds_where_it_leaves_them():
     assert out["axis"] == "y" and out["achieved"] == pytest.approx(beyond, abs=0.05)
     assert out["x"] == pytest.approx(2000.0, abs=50.0) and out["flown"] > 0.9 * beyond
     assert validate_plan(handmade.bulge(600.0, 1000.0), AIRCRAFT)["flyable"]
+
+
+DATA = os.path.join(os.path.dirname(__file__), "data")
+
+
+def data_plan(name):
+    with open(os.path.join(DATA, name)) as f:
+        return json.load(f)
+
+
+def test_turn_flown_fast_in_a_descent_is_judged_at_that_speed():
+    """A 75-degree turn of 450 m in an 8.2-degree descent: the Cessna, at idle, gathers speed to
+    about 57 m/s, where 30 degrees of bank turn no tighter than about 560 m.  Judged with the
+    airspeed flown in place of the probe's, the limit stayed at about 430 m and it passed, with a
+    cross-track error just inside the tolerance; flown level the same turn is flyable."""
+    level = validate_plan(data_plan("level_turn_450.json"), AIRCRAFT)
+    assert level["flyable"], level["violations"]
+    report = validate_plan(data_plan("descending_turn_450.json"), AIRCRAFT)
+    assert kinds(report) == ["curvature"]
+    (turn,) = only(report, "curvature")
+    assert turn["asked"] == pytest.approx(448, abs=2)
+    cruise = load_profile(AIRCRAFT)["cruise_speed_mps"]
+    speed = flown_mean(report, 4, turn["t_start_s"], turn["t_end_s"])
+    assert speed > 1.1 * cruise
+    # R_min (gs / cruise)^2 / cos(gamma) at about the speed flown (gs = tas cos(gamma))
+    assert turn["achieved"] == pytest.approx(R_MIN * (speed / cruise) ** 2, rel=0.04)
+    assert turn["achieved"] > 1.2 * turn["asked"]
+
+
+def test_wall_thinner_than_a_guidance_step_is_terrain():
+    """A ridge 4 m thick and 150 m tall across a level path at 100 m stands between two logged
+    rows (5 m apart); the legs between rows are read cell by cell."""
+    report = validate_plan(data_plan("thin_wall.json"), AIRCRAFT)
+    assert not report["flyable"]
+    (hit,) = only(report, "terrain")
+    assert hit["achieved"] == pytest.approx(100 - 150, abs=1)
+    assert hit["x"] == pytest.approx(1502, abs=5)
+    assert report["clearance_min"] == pytest.approx(-50, abs=1)
+
+
+def test_zone_narrower_than_a_guidance_step_is_no_fly():
+    report = validate_plan(data_plan("thin_zone.json"), AIRCRAFT)
+    (inside,) = only(report, "no_fly")
+    # the zone (radius 2.2 m) is centred 0.6 m beside the line flown (y 1500 +- 2)
+    assert 1.0 < inside["achieved"] <= 2.2
+    assert inside["x"] == pytest.approx(1502, abs=5)
