@@ -54,8 +54,9 @@ sees every way around the obstacles at once.
   of 1.3 km, where the walls grow zones by 3 km and cells are 5 km, and every run ended 10.5 %
   off round the far end of the wall.  So the shortest path around every no-fly zone and threat
   circle (:mod:`planner.tangents`, exact among circles) joins the corridors when it is more
-  than ``tangent_gain`` (5 %) shorter than the cheapest corridor's graph cost, runs forwards
-  and crosses no terrain wall (:func:`_add_tangent_corridor`).  The grid's own overhead (its
+  than ``tangent_gain`` (5 %) shorter than the cheapest corridor's graph cost, turns in order
+  along the start-goal axis (its legs from the start and into the goal may run back) and
+  crosses no terrain wall (:func:`_add_tangent_corridor`, :func:`_forward_and_open`).  The grid's own overhead (its
   16 directions and its walls) makes its cheapest corridor 0.7-4.2 % dearer than that path on
   19 of the 20 suite scenarios where it exists, so 5 % only admits a way the grid did not see:
   on the suite that is ``dir-N-1`` alone (its corridors cost 2.4 times the path's length), on
@@ -580,9 +581,18 @@ def _add_tangent_corridor(stage: RouteStage, scenario, grid: Grid, ends, options
 
 
 def _forward_and_open(line: np.ndarray, grid: Grid, axis: np.ndarray) -> bool:
-    """Whether ``line`` never runs back along ``axis`` by more than a cell and crosses no
-    terrain wall (read every quarter cell)."""
-    if (np.diff(line @ axis) < -grid.cell).any():
+    """Whether ``line``'s turns come in order along ``axis`` (none more than a cell behind one
+    before it) and it crosses no terrain wall (read every quarter cell).
+
+    The genotype orders its free points along the axis, not the fixed ends, so the legs from the
+    start and into the goal may run back: on a generated ``dir-S-3401`` the threat-free way (704
+    long, against 1055 for the grid's cheapest corridor, which cuts through the threats) climbs
+    over an artillery circle whose top lies 5.6 km behind the start, and the best path known
+    flies it.  The order is read against the furthest turn so far, not step by step: round a
+    boxed start the path runs back 75-87 km, its first leg 55 km and then an arc in steps of
+    under a cell, which a step-by-step reading passes."""
+    along = line[1:-1] @ axis
+    if (np.maximum.accumulate(along) - along > grid.cell).any():
         return False
     steps = np.hypot(*np.diff(line, axis=0).T)
     s = np.r_[0.0, np.cumsum(steps)]

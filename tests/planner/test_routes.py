@@ -443,6 +443,32 @@ def test_a_threat_free_gap_narrower_than_the_grid_is_found_by_the_tangent_corrid
     assert seeded_minimize(problem, "gbso-cr", seed=1, max_fe=20000)[0].cost > 578.15 * 1.05
 
 
+def test_a_tangent_corridor_that_leaves_the_start_backwards_joins():
+    # a generated scenario (benchmarks/suite/generate.py --offset 3400): the threat-free way
+    # climbs over an artillery circle whose top lies 5.6 km behind the start along the axis, a
+    # cell and more; the grid, whose edges never go back, cuts the circle (graph cost 1055
+    # against 704), and every run took the way west round the threats, 5.6 % above the best
+    # path known (704.12, SHADE at 200 000 FEs), until the ends' legs could run back
+    scenario = Scenario.model_validate_json((FIXTURES / "dir-S-3401.json").read_text())
+    problem = PathProblem(scenario)
+    stage = find_corridors(scenario)
+    assert stage.tangent == len(stage.corridors) - 1
+    line = stage.corridors[stage.tangent]
+    axis = (line[-1] - line[0]) / np.linalg.norm(line[-1] - line[0])
+    assert (line[1] - line[0]) @ axis < -5.0  # the first leg runs back
+    assert stage.graph_costs[-1] == pytest.approx(703.9, abs=0.1)
+    for seed in (1, 2):
+        result, _ = seeded_minimize(problem, "gbso-cr", seed=seed, max_fe=20000)
+        assert result.feasible and result.cost < 704.12 * 1.005
+
+
+def test_a_tangent_path_that_turns_back_round_a_boxed_start_stays_out():
+    # its first leg runs 55 km back and an arc of steps shorter than a cell takes it 81 km
+    # behind the start: the genotype's order along the axis cannot hold that path
+    suite = Path(__file__).parents[2] / "benchmarks" / "suite" / "scenarios"
+    assert find_corridors(load_scenario(suite / "boxed-2.json")).tangent is None
+
+
 def test_a_sided_push_moves_a_point_out_on_its_target_side():
     # a circle of radius 1 at the origin; the curve's point (0, 0.5) is north of the centre,
     # its target (0, -2) south of it: the radial move goes north, the sided one south
