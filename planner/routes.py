@@ -56,8 +56,9 @@ sees every way around the obstacles at once.
   circle (:mod:`planner.tangents`, exact among circles) joins the corridors when it is more
   than ``tangent_gain`` (5 %) shorter than the cheapest corridor's graph cost, turns in order
   along the start-goal axis (its legs from the start and into the goal may run back) and
-  crosses no terrain wall (:func:`_add_tangent_corridor`, :func:`_forward_and_open`).  The grid's own overhead (its
-  16 directions and its walls) makes its cheapest corridor 0.7-4.2 % dearer than that path on
+  crosses no terrain wall (:func:`_add_tangent_corridor`, :func:`_forward_and_open`).  The
+  grid's own overhead (its 16 directions and its walls) makes its cheapest corridor 0.7-4.2 %
+  dearer than that path on
   19 of the 20 suite scenarios where it exists, so 5 % only admits a way the grid did not see:
   on the suite that is ``dir-N-1`` alone (its corridors cost 2.4 times the path's length), on
   the shipped scenario none (3.2 %).  Its seed also races whatever its cost

@@ -37,3 +37,13 @@ def test_real_failures_still_fail_in_light_turbulence(name, limit):
     report = _fly(name, AIRS[1])
     assert not report["flyable"]
     assert limit in {v["limit"] for v in report["violations"]}
+
+
+def test_a_turn_near_the_limit_stays_flyable_in_light_turbulence():
+    """A 90-degree level turn of 452 m at its tightest, 3 % wider than the c172x's 438 m: with the
+    turn limit read from the airspeed flown, the gusts' swings of the airspeed made it a
+    curvature violation while the aircraft flew within 9 m of it; the ground speed holds still."""
+    plan = parse_plan(json.loads((DATA / "turn_458.json").read_text()))
+    assert validate_plan(plan, "c172x")["flyable"]
+    report = validate_plan(plan, "c172x", conditions=AIRS[0])  # the default origin
+    assert report["flyable"], report["violations"]

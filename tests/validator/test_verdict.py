@@ -168,8 +168,8 @@ def test_crosswind_is_flown_along_the_ground_path():
 
 def test_turns_tighter_than_a_crabbed_aircraft_can_fly_are_curvature_in_a_crosswind():
     """300 m turns heading east in 35 m/s from the north: crabbed 44 degrees, the c172x's tightest
-    ground turn is R_min (gs / tas)^2 / cos(crab) = R_min sqrt(1 - (35/50)^2), 313 m, not the
-    223 m of R_min (gs / tas)^2, which passed this weave flown no tighter than 430 m."""
+    ground turn is R_min (gs / V_cruise)^2 / cos(crab) = R_min sqrt(1 - (35/50)^2), 313 m, not the
+    223 m of R_min (gs / V_cruise)^2, which passed this weave flown no tighter than 430 m."""
     plan = handmade.weave(133.0)
     assert 1 / ReferencePath(np.asarray(plan.control_points)).curvature.max() == pytest.approx(
         300, abs=3
