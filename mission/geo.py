@@ -164,6 +164,25 @@ def geodetic_to_local(lat_deg, lon_deg, where: Origin | GeoFrame):
     return as_frame(where).to_local(lat_deg, lon_deg)
 
 
+def autopilot_leg(frame: GeoFrame, a_deg, b_deg, t) -> tuple[np.ndarray, np.ndarray]:
+    """Local (x, y) at the fractions ``t`` of the line an autopilot flies from waypoint ``a_deg``
+    to ``b_deg`` ((lat, lon) each): ArduPlane's L1 guidance tracks the line from the previous
+    waypoint that is straight in its flat-earth north/east offsets from it
+    (``Location::get_distance_NE``: latitude difference, and longitude difference times the
+    cosine of the two points' mean latitude).  So the point at fraction ``t`` has the latitude
+    ``lat_a + t dlat``, and its longitude offset times ``cos((lat_a + lat) / 2)`` is ``t`` times
+    the waypoint's.  On a leg running east or west this is a rhumb line, which bows away from the
+    projection's straight line by about ``L^2 tan(lat) / (8 R)``: 204 m on a 98.6 km leg at 47
+    degrees, 37.6 km on an 809 km one at 70."""
+    t = np.asarray(t, dtype=float)
+    lat_a, lon_a = (float(v) for v in a_deg)
+    lat_b, lon_b = (float(v) for v in b_deg)
+    dlon = (lon_b - lon_a + 180.0) % 360.0 - 180.0
+    lat = lat_a + t * (lat_b - lat_a)
+    scale = math.cos(math.radians((lat_a + lat_b) / 2)) / np.cos(np.radians((lat_a + lat) / 2))
+    return frame.to_local(lat, lon_a + t * dlon * scale)
+
+
 def _centre(origin: Origin, cx: float, cy: float) -> tuple[float, float]:
     """The point C from which the geodesic to ``origin`` leaves at the local azimuth of
     (-cx, -cy) and runs hypot(cx, cy): so that the azimuthal equidistant about C puts the origin

@@ -27,6 +27,19 @@ cleared by 1.44 m, and the JSBSim flight of the mission, off its legs by centime
 its mission also flew 626.5 m inside a radar circle the spline avoided.  The two rules cost that
 plan two waypoints (18 became 20).
 
+Legs as flown.  ArduPlane does not fly a leg straight in the local frame: its L1 guidance tracks
+the line that is straight in the flat-earth north/east offsets from the previous waypoint
+(:func:`mission.geo.autopilot_leg`), which bows off the local chord, by about
+``L^2 tan(lat) / (8 R)`` on a leg running east or west.  So every rule above is read on that line:
+the deviation from the spline against the line through ``BOW_POINTS`` points of it (plus what
+those chords may miss of its parabola, the bow over 64), the zone and threat distances less the
+bow's greatest reach, and the terrain along the bowed leg.  Judged straight, a corridor plan at
+47 degrees (``tests/validator/data/corridor47_plan.json``) had one 194 km leg east past a 5 km
+zone: its chord kept 310 m out, the autopilot's line, 807 m off it, entered the zone by 496 m
+(flown in JSBSim).  Now it gets 9 waypoints, legs up to 34.6 km, whose ArduPlane lines stay
+within 25.5 m of the chords and 328 m outside the zone.  PX4 (straight legs in an azimuthal
+equidistant about home) is not modelled; its lines lie within 0.08 m of the chords on that plan.
+
 Acceptance radii (param2 of each ``MAV_CMD_NAV_WAYPOINT``).  A fixed-wing autopilot takes the
 next leg as soon as it is within the waypoint's acceptance radius, then turns under L1 guidance
 onto the next leg: it cuts the corner, inside the angle of the two legs, by more the earlier it
@@ -119,7 +132,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.interpolate import BSpline
-from uavplan.mission.geo import GeoFrame, Origin
+from uavplan.mission.geo import GeoFrame, Origin, autopilot_leg
 from uavplan.planner.errors import UserError
 from uavplan.planner.path import SplineBasis, clamped_knots
 from uavplan.planner.plandoc import PlanDocument
@@ -159,6 +172,7 @@ TURN_STEP_M = 2.0
 TURN_HORIZON_L1 = 5.0
 TURN_SLACK_M = 1e-3  # the turn model's integration noise
 G = 9.80665
+BOW_POINTS = 9  # where the autopilot's line is read along a leg (it bows as a parabola)
 ROLL_LAG_S = 0.6  # the bank's first-order lag: see turn_tracks
 
 
@@ -258,11 +272,16 @@ def segment_distances(points: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.nd
 
 
 class _LegChecker:
-    """Decides whether the straight leg between dense samples i and j is acceptable."""
+    """Decides whether the leg between dense samples i and j is acceptable: the straight leg,
+    moved by the bow of the line the autopilot flies between the two waypoints (``frame``
+    given, :func:`mission.geo.autopilot_leg`)."""
 
-    def __init__(self, pts: np.ndarray, plan: PlanDocument, tolerance_m: float):
+    def __init__(self, pts: np.ndarray, plan: PlanDocument, tolerance_m: float, frame=None):
         self.pts = pts
         self.tolerance = tolerance_m
+        self.frame = frame
+        self.geodetic = None if frame is None else frame.to_geodetic(pts[:, 0], pts[:, 1])
+        self._bows: dict[tuple[int, int], np.ndarray] = {}
         sc = plan.scenario
         self.mpu = sc.metres_per_unit
         self.terrain = sc.terrain_map
@@ -292,23 +311,62 @@ class _LegChecker:
     def _ground(self, pts: np.ndarray) -> np.ndarray:
         return self.terrain.height(pts[:, 0] / self.mpu, pts[:, 1] / self.mpu) * self.mpu
 
+    def bow(self, i: int, j: int) -> np.ndarray:
+        """(BOW_POINTS, 2): the autopilot's line from sample i to j less the straight leg, at
+        even fractions of it (zeros without a frame)."""
+        if self.frame is None:
+            return np.zeros((BOW_POINTS, 2))
+        if (i, j) not in self._bows:
+            self._bows[i, j] = self._bow(i, j)
+        return self._bows[i, j]
+
+    def _bow(self, i: int, j: int) -> np.ndarray:
+        lat, lon = self.geodetic
+        t = np.linspace(0.0, 1.0, BOW_POINTS)
+        x, y = autopilot_leg(self.frame, (lat[i], lon[i]), (lat[j], lon[j]), t)
+        a, b = self.pts[i, :2], self.pts[j, :2]
+        return np.column_stack([x, y]) - (a + t[:, None] * (b - a))
+
+    def flown(self, i: int, j: int) -> np.ndarray:
+        """(BOW_POINTS, 3): the leg from sample i to j as the autopilot flies it, its height
+        sloping evenly."""
+        t = np.linspace(0.0, 1.0, BOW_POINTS)[:, None]
+        line = self.pts[i] + t * (self.pts[j] - self.pts[i])
+        line[:, :2] += self.bow(i, j)
+        return line
+
     def deviation(self, i: int, j: int) -> float:
+        """How far the leg flown strays from the spline's samples between i and j: their
+        distance to the autopilot's line through its BOW_POINTS points, plus what those chords
+        may miss of the line's parabola (its bow over (BOW_POINTS - 1)^2)."""
         inner = self.pts[i + 1 : j]
         if len(inner) == 0:
             return 0.0
-        return float(segment_distances(inner, self.pts[i], self.pts[j]).max())
+        line = self.flown(i, j)
+        near = np.min(
+            [segment_distances(inner, a, b) for a, b in zip(line, line[1:], strict=False)], axis=0
+        )
+        sag = float(np.hypot(*self.bow(i, j).T).max()) / (BOW_POINTS - 1) ** 2
+        return float(near.max()) + sag
 
     def ok(self, i: int, j: int) -> bool:
         if self.deviation(i, j) > self.tolerance:
             return False
         a, b = self.pts[i], self.pts[j]
+        bow = self.bow(i, j)
+        reach = float(np.hypot(*bow.T).max())
         for centres, floor in (
             (self.zone_centres, self.zone_floor),
             (self.threat_centres, self.threat_floor),
         ):
-            if len(floor) and (segment_distances(centres, a[:2], b[:2]) < floor - 1e-6).any():
+            near = segment_distances(centres, a[:2], b[:2]) - reach
+            if len(floor) and (near < floor - 1e-6).any():
                 return False
-        leg = a + np.linspace(0.0, 1.0, j - i + 1)[:, None] * (b - a)
+        s = np.linspace(0.0, 1.0, j - i + 1)
+        leg = a + s[:, None] * (b - a)
+        t = np.linspace(0.0, 1.0, BOW_POINTS)
+        leg[:, 0] += np.interp(s, t, bow[:, 0])
+        leg[:, 1] += np.interp(s, t, bow[:, 1])
         need = self.clearance_floor(self.clearance[i : j + 1].min())
         return bool((leg[:, 2] - self._ground(leg)).min() >= need - 1e-6)
 
@@ -621,14 +679,15 @@ def build_mission(
         raise UserError(f"max_items: {max_items} leaves no room for the goal (need >= {fixed + 1})")
 
     pts = spline_points_m(plan, min(tolerance / 2, DENSE_SPACING_M))
-    checker = _LegChecker(pts, plan, tolerance)
+    frame = GeoFrame.for_scenario(origin, plan.scenario)
+    checker = _LegChecker(pts, plan, tolerance, frame)
     kept, notes = _fit_items(checker, max_items - fixed)
     notes = asked_note + notes
     radii, radius_notes = acceptance_radii(
         checker, kept, acceptance, turn_models(aircraft), origin.alt
     )
     notes += radius_notes
-    lat, lon = GeoFrame.for_scenario(origin, plan.scenario).to_geodetic(pts[:, 0], pts[:, 1])
+    lat, lon = checker.geodetic
     ground = float(checker._ground(pts[:1])[0])  # home: the ground under the start
     items = [
         MissionItem(MAV_CMD_NAV_WAYPOINT, MAV_FRAME_GLOBAL, lat[0], lon[0], origin.alt + ground),

@@ -9,9 +9,11 @@ above home (item 0).  Then, as ArduPlane does:
 - **Takeoff**: JSBSim's ground is not the scenario's terrain, so no ground roll is flown; the
   aircraft starts where the takeoff ends, at the takeoff's altitude above home, trimmed, heading
   for the first waypoint.
-- **Legs**: straight from one waypoint to the next, L1 guidance on the leg's line (the target
-  ``L1`` ahead of the nearest point of the line, which runs on past the waypoint), the altitude
-  wanted sloping along the leg from one waypoint's altitude to the next.
+- **Legs**: from one waypoint to the next along the line ArduPlane flies, straight in its
+  north/east offsets from the previous waypoint (:func:`autopilot_route`; it bows off the local
+  frame's straight line on a long leg), L1 guidance on it (the target ``L1`` ahead of the nearest
+  point of the line, which runs on past the waypoint), the altitude wanted sloping along the leg
+  from one waypoint's altitude to the next.
 - **Acceptance**: the next leg begins when the aircraft comes within the waypoint's own
   acceptance radius (its param2, waypoint by waypoint, truncated to whole metres and capped at
   255 as ArduPlane keeps it; 0, or below 1 m, means the autopilot's default, taken as the
@@ -43,7 +45,7 @@ import math
 from pathlib import Path
 
 import numpy as np
-from uavplan.mission.geo import GeoFrame
+from uavplan.mission.geo import GeoFrame, autopilot_leg
 from uavplan.mission.waypoints import (
     DEFAULT_ACCEPTANCE_RADIUS_M,
     MAV_CMD_NAV_LAND,
@@ -72,6 +74,8 @@ GOAL_RADIUS_CAP_M = 5.0
 # positions to about 0.1 m): beyond it, the mission was exported at another --origin.
 HOME_SLACK_M = 5.0
 HOME_ALT_SLACK_M = 1.0
+# the most the chords between the points a bowed leg is flown through leave its line
+ROUTE_SAG_M = 0.1
 
 
 class MissionGuide:
@@ -147,6 +151,7 @@ def mission_route(items, plan, origin) -> tuple[np.ndarray, np.ndarray, dict]:
     points = np.column_stack([x, y, alt - origin.alt])
     keep = np.r_[True, np.hypot(*np.diff(points[:, :2], axis=0).T) > 0.5]  # a loiter at the goal
     radii = np.asarray(radii)[keep]
+    geodetic = np.column_stack([lat, lon])[keep]
     turns = radii[1:-1]  # where a turn follows: the goal's radius makes no corner
     about = {
         "flown": "the mission file's items, leg by leg",
@@ -158,7 +163,34 @@ def mission_route(items, plan, origin) -> tuple[np.ndarray, np.ndarray, dict]:
         "end_action": end,
         "end_action_flown": False,
     }
-    return points[keep], radii, about
+    route, route_radii = autopilot_route(frame, points[keep], geodetic, radii)
+    return route, route_radii, about
+
+
+def autopilot_route(frame, points, geodetic, radii):
+    """The waypoints with each leg bent into the line the autopilot flies between them
+    (:func:`mission.geo.autopilot_leg`, straight in its north/east offsets, not in the local
+    frame): points along it, enough that the chords between them leave it by less than
+    ``ROUTE_SAG_M``, passed through with no acceptance radius (0; the guide takes the next piece
+    on crossing the line square to this one).  On a 194 km leg at 47 degrees the line bows 807 m
+    off the straight leg; flown straight, the mission of such a leg passed 310 m outside a zone
+    that the autopilot's line entered by 496 m."""
+    out_points, out_radii = [points[:1]], [radii[:1]]
+    for k in range(len(points) - 1):
+        mid = autopilot_leg(frame, geodetic[k], geodetic[k + 1], 0.5)
+        bow = math.hypot(
+            mid[0] - (points[k, 0] + points[k + 1, 0]) / 2,
+            mid[1] - (points[k, 1] + points[k + 1, 1]) / 2,
+        )
+        pieces = max(1, math.ceil(math.sqrt(bow / ROUTE_SAG_M)))
+        t = np.arange(1, pieces + 1) / pieces
+        x, y = autopilot_leg(frame, geodetic[k], geodetic[k + 1], t)
+        x, y = np.atleast_1d(x), np.atleast_1d(y)
+        x[-1], y[-1] = points[k + 1, 0], points[k + 1, 1]  # the waypoint itself, exactly
+        z = points[k, 2] + t * (points[k + 1, 2] - points[k, 2])
+        out_points.append(np.column_stack([x, y, z]))
+        out_radii.append(np.r_[np.zeros(pieces - 1), radii[k + 1]])
+    return np.vstack(out_points), np.concatenate(out_radii)
 
 
 def _check_home(home, plan, origin, frame) -> None:

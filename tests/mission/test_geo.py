@@ -7,7 +7,14 @@ import math
 import numpy as np
 import pytest
 from pyproj import Geod
-from uavplan.mission.geo import GeoFrame, Origin, as_frame, geodetic_to_local, local_to_geodetic
+from uavplan.mission.geo import (
+    GeoFrame,
+    Origin,
+    as_frame,
+    autopilot_leg,
+    geodetic_to_local,
+    local_to_geodetic,
+)
 from uavplan.planner.errors import UserError
 from uavplan.planner.scenario import load_scenario
 
@@ -141,3 +148,28 @@ def test_origin_text_needs_three_valid_numbers(text):
 
 def test_origin_text_takes_a_southern_western_origin():
     assert Origin.parse("-33.9,-151.2,-10") == Origin(-33.9, -151.2, -10.0)
+
+
+def test_the_autopilot_leg_east_west_bows_equatorward_as_a_rhumb_line():
+    """ArduPlane's line between two waypoints on one latitude keeps that latitude (a rhumb line):
+    at 47 degrees, on a 98.6 km leg, its middle lies about L^2 tan(lat) / (8 R) = 204 m
+    equatorward of the projection's straight chord, which is close to the geodesic."""
+    frame = GeoFrame.for_bounds(Origin(47.0, 8.0, 0.0), (0.0, 100_000.0), (-5_000.0, 5_000.0))
+    lat, lon = frame.to_geodetic(np.array([0.0, 98_600.0]), np.array([0.0, 0.0]))
+    a, b = (lat[0], lon[0]), (lat[1], lon[1])
+    assert abs(lat[1] - lat[0]) < 1e-3  # the two ends are nearly on one parallel
+    x, y = autopilot_leg(frame, a, b, np.linspace(0, 1, 11))
+    assert np.allclose([x[0], y[0], x[-1], y[-1]], [0, 0, 98_600, 0], atol=1e-3)
+    chord_y = np.interp(x[5], [x[0], x[-1]], [y[0], y[-1]])
+    bow = chord_y - y[5]
+    radius = 6_371_000.0
+    assert bow == pytest.approx(98_600**2 * math.tan(math.radians(47)) / (8 * radius), rel=0.03)
+    mid_lat, _ = frame.to_geodetic(x[5], y[5])
+    assert mid_lat == pytest.approx((lat[0] + lat[1]) / 2, abs=1e-9)
+
+
+def test_the_autopilot_leg_north_south_is_the_meridian():
+    frame = GeoFrame.for_bounds(Origin(47.0, 8.0, 0.0), (-5_000.0, 5_000.0), (0.0, 100_000.0))
+    x, y = autopilot_leg(frame, (47.0, 8.0), (47.9, 8.0), np.linspace(0, 1, 7))
+    assert np.abs(x).max() < 1e-6
+    assert np.all(np.diff(y) > 0)

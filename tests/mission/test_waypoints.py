@@ -10,7 +10,7 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
-from uavplan.mission.geo import GeoFrame, Origin
+from uavplan.mission.geo import GeoFrame, Origin, autopilot_leg
 from uavplan.mission.mavlink import export_mission, export_with_mission, mavwp, write_atomically
 from uavplan.mission.waypoints import (
     MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION,
@@ -115,16 +115,24 @@ def distance_to_polyline(poly: np.ndarray, p: np.ndarray) -> float:
     return min(segment_distances(p[None], a, b)[0] for a, b in zip(near, near[1:], strict=False))
 
 
-def leg_deviations(spline: np.ndarray, waypoints: np.ndarray) -> np.ndarray:
-    """For each leg between consecutive waypoints, the farthest the spline gets from it."""
+def leg_deviations(spline: np.ndarray, waypoints: np.ndarray, scenario) -> np.ndarray:
+    """For each leg between consecutive waypoints, the farthest the spline gets from the line
+    ArduPlane flies between them (about ORIGIN), its height sloping evenly."""
     nearest = [int(np.argmin(np.linalg.norm(spline - w, axis=1))) for w in waypoints]
     assert nearest == sorted(nearest), "waypoints out of order along the spline"
-    return np.array(
-        [
-            segment_distances(spline[i : j + 1], waypoints[k], waypoints[k + 1]).max()
-            for k, (i, j) in enumerate(zip(nearest, nearest[1:], strict=False))
+    frame = GeoFrame.for_scenario(ORIGIN, scenario)
+    lat, lon = frame.to_geodetic(waypoints[:, 0], waypoints[:, 1])
+    t = np.linspace(0.0, 1.0, 65)
+    out = []
+    for k, (i, j) in enumerate(zip(nearest, nearest[1:], strict=False)):
+        x, y = autopilot_leg(frame, (lat[k], lon[k]), (lat[k + 1], lon[k + 1]), t)
+        z = waypoints[k, 2] + t * (waypoints[k + 1, 2] - waypoints[k, 2])
+        line = np.column_stack([x, y, z])
+        pieces = [
+            segment_distances(spline[i : j + 1], a, b) for a, b in zip(line, line[1:], strict=False)
         ]
-    )
+        out.append(np.min(pieces, axis=0).max())
+    return np.array(out)
 
 
 # -- QGC WPL 110 round trip -----------------------------------------------------------------
@@ -157,7 +165,7 @@ def test_wpl_round_trip_through_mavwp(tmp_path):
     to_spline = [distance_to_polyline(spline, p) for p in xyz]
     assert max(to_spline) < 0.1 + LATLON_ROUNDING_M  # waypoints lie on the planned spline
     tolerance = 25.0
-    assert leg_deviations(spline, np.vstack([start, xyz])).max() <= tolerance + 1.0
+    assert leg_deviations(spline, np.vstack([start, xyz]), plan.scenario).max() <= tolerance + 1.0
     # altitudes are relative to home on the ground: the path flies 400 m above z = 0
     assert max(w.z for w in waypoints) == pytest.approx(400.0 - ground, abs=1.0)
 
@@ -177,7 +185,10 @@ def test_tolerance_sets_the_waypoint_count_and_bounds_the_deviation():
                 [w.alt + home_ground_m(plan) for w in mission.items[2:-1]],
             ]
         )
-        assert leg_deviations(spline, np.vstack([spline[0], xyz])).max() <= tolerance + 0.5
+        assert (
+            leg_deviations(spline, np.vstack([spline[0], xyz]), plan.scenario).max()
+            <= tolerance + 0.5
+        )
     assert counts[0] > counts[1] > counts[2] >= 2
 
 
@@ -207,7 +218,7 @@ def test_a_coarse_tolerance_still_keeps_every_leg_out_of_the_zones():
     unchecked, 47 km deep through a no-fly zone, with a "max deviation" of 0 m."""
     plan = paper_plan()
     mission = build_mission(plan, ORIGIN, tolerance_m=1e7)
-    legs = local_m(mission.items[1:-1], plan.scenario)
+    legs = flown_legs(mission.items[1:-1], plan.scenario)  # as ArduPlane flies them
     for zone in plan.scenario.no_fly_zones:
         centre = np.array([zone.x, zone.y]) * 1000
         closest = min(
@@ -220,6 +231,17 @@ def test_a_coarse_tolerance_still_keeps_every_leg_out_of_the_zones():
         for p in np.column_stack([spline[:, :2], np.zeros(len(spline))])[::20]
     )
     assert mission.max_deviation_m == pytest.approx(farthest, rel=0.05) and farthest > 1000
+
+
+def flown_legs(items, scenario, per_leg=400):
+    """(n, 2) local metres along the lines ArduPlane flies between the items' positions."""
+    frame = GeoFrame.for_scenario(ORIGIN, scenario)
+    ends = [(w.lat, w.lon) for w in items]
+    t = np.linspace(0.0, 1.0, per_leg)
+    pieces = [
+        np.column_stack(autopilot_leg(frame, a, b, t)) for a, b in zip(ends, ends[1:], strict=False)
+    ]
+    return np.vstack(pieces)
 
 
 def test_legs_keep_the_terrain_clearance_over_a_hill():
@@ -376,7 +398,7 @@ def test_a_planned_path_exports_within_tolerance(tmp_path, name):
     xyz = np.column_stack(
         [local_m(items[2:-1], plan.scenario), [w.z + ground for w in items[2:-1]]]
     )
-    assert leg_deviations(spline, np.vstack([start, xyz])).max() <= 25.0 + 0.5
+    assert leg_deviations(spline, np.vstack([start, xyz]), plan.scenario).max() <= 25.0 + 0.5
 
 
 # -- the QGroundControl .plan file ----------------------------------------------------------

@@ -272,3 +272,38 @@ def test_a_mission_flown_at_another_origin_than_its_own_is_refused():
     ):
         with pytest.raises(UserError, match=f"mission: its home \\(item 0\\) .*{what}.*--origin"):
             validate_plan(plan, "c172x", origin=origin, mission=items)
+
+
+CORRIDOR_ORIGIN = Origin(47.0, 8.0, 400.0)
+
+
+@pytest.fixture(scope="module")
+def corridor_plan():
+    """A plan down a 300 km corridor at 47 degrees whose legs run east past a zone of 5 km: its
+    spline keeps 315 m clear of the zone; the mission exported before the legs were read along
+    ArduPlane's line (data/corridor47_straight_legs.plan, at 47,8,400) has one 194 km leg."""
+    return parse_plan(json.loads((Path(__file__).parent / "data/corridor47_plan.json").read_text()))
+
+
+def test_a_long_leg_is_flown_along_the_autopilots_line_not_the_local_chord(corridor_plan):
+    """ArduPlane flies a leg straight in its north/east offsets from the previous waypoint, which
+    bows 807 m off the local straight chord on this 194 km leg at 47 degrees: the old export's
+    straight legs kept out of the zone, its flown legs enter it by some 496 m."""
+    path = Path(__file__).parent / "data/corridor47_straight_legs.plan"
+    report = validate_plan(corridor_plan, "c172x", origin=CORRIDOR_ORIGIN, mission=str(path))
+    assert not report["flyable"]
+    (no_fly,) = [v for v in report["violations"] if v["limit"] == "no_fly"]
+    assert 400.0 < no_fly["achieved"] < 600.0
+    assert report["plan_deviation"]["cross_track_m"] > 700.0
+
+
+def test_the_corridor_mission_exported_now_flies_clear_of_the_zone(corridor_plan):
+    items = build_mission(corridor_plan, CORRIDOR_ORIGIN).items
+    report = validate_plan(corridor_plan, "c172x", origin=CORRIDOR_ORIGIN, mission=items)
+    assert report["flyable"], report["violations"]
+    assert report["plan_deviation"]["cross_track_m"] < 60.0
+    zone = corridor_plan.scenario.no_fly_zones[0]
+    track = np.array(report["track"], dtype=float)
+    assert (
+        np.hypot(track[:, 1] - zone.x, track[:, 2] - zone.y) - zone.radius
+    ).min() > 0.2  # km: 200 m
