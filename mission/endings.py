@@ -22,11 +22,13 @@ through a no-fly zone and, at an RTL altitude of 100 m, into the ridge the plan 
   shallower glide keeps the airspeed in hand, and 6 degrees keeps the approach within 2.4 km
   for a goal 250 m above the ground.  A curved approach (a loiter down to a low altitude, as
   QGroundControl's landing pattern has) is not built.
-- ``rtl``: ``NAV_RETURN_TO_LAUNCH`` is the vehicle's own return, straight home at its RTL
-  altitude, which the file cannot set.  The straight line from the goal to home is checked: if
-  it crosses a no-fly zone the return is refused; otherwise a note gives the least RTL altitude
-  above home that keeps ``uav.min_clearance`` over the terrain on that line (ArduPlane
-  ``RTL_ALTITUDE``, PX4 ``RTL_RETURN_ALT``), and the radar and artillery it flies through.
+- ``rtl``: ``NAV_RETURN_TO_LAUNCH`` is the vehicle's own return, home at its RTL altitude,
+  which the file cannot set, along the line ArduPlane flies from the goal (straight in its
+  north/east offsets, :func:`return_line`; it bows off the local chord on a long return).
+  That line is checked: if it crosses a no-fly zone the return is refused; otherwise a note
+  gives the least RTL altitude above home that keeps ``uav.min_clearance`` over the terrain on
+  that line (ArduPlane ``RTL_ALTITUDE``, PX4 ``RTL_RETURN_ALT``), and the radar and artillery
+  it flies through.
 
 A refused end action stops the export unless it is forced, as a refused plan does.
 """
@@ -37,6 +39,7 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+from uavplan.mission.geo import autopilot_leg
 from uavplan.planner.problem import inside_length
 
 LAND_GLIDE_DEG = 6.0
@@ -113,28 +116,45 @@ def landing(pts, checker, scenario, mpu: float) -> tuple[np.ndarray | None, Endi
 
 def return_home(pts, checker, scenario, mpu: float, home_ground: float) -> Ending:
     """What the vehicle's own return from the goal of ``pts`` to home (the ground under the
-    start) meets on the straight line: a refusal if it crosses a no-fly zone, otherwise notes of
-    the RTL altitude it needs and of the threats on it."""
-    goal, home = pts[-1], pts[0]
-    zone = _zone_crossed(goal[:2], home[:2], checker)
-    if zone is not None:
-        inside = inside_length(np.vstack([goal, home]), _zone(checker, zone)[None])
-        return Ending(
-            refusal=f"end rtl: the vehicle returns straight home from the goal, and that line "
-            f"crosses no_fly_zones[{zone}] ({_distance(inside)} inside); the return is not planned"
-        )
-    length = float(np.hypot(*(home[:2] - goal[:2])))
-    t = np.linspace(0.0, 1.0, int(min(MAX_POINTS, math.ceil(length / STEP_M) + 2)))
-    line = goal[:2] + t[:, None] * (home[:2] - goal[:2])
-    ground = checker._ground(np.column_stack([line, np.zeros(len(t))]))
+    start) meets on the line it flies (:func:`return_line`): a refusal if it crosses a no-fly
+    zone, otherwise notes of the RTL altitude it needs and of the threats on it."""
+    line = return_line(pts, checker)
+    circles = np.column_stack([checker.zone_centres, checker.zone_radius]).reshape(-1, 3)
+    for zone in range(len(circles)):
+        inside = inside_length(line, circles[zone][None])
+        if inside > 0:
+            return Ending(
+                refusal=f"end rtl: the vehicle returns home from the goal on its own line, and "
+                f"that line crosses no_fly_zones[{zone}] ({_distance(inside)} inside); the "
+                "return is not planned"
+            )
+    ground = checker._ground(line)
     need = float((ground + checker.h_min).max() - home_ground)
     notes = [
-        f"end rtl: the return straight home from the goal is not planned; it keeps "
+        f"end rtl: the return home from the goal is not planned; it keeps "
         f"uav.min_clearance over the terrain only at an RTL altitude of at least {need:.0f} m "
         "above home (ArduPlane RTL_ALTITUDE, PX4 RTL_RETURN_ALT)"
     ]
-    notes += _threat_notes("end rtl: the return", np.vstack([goal, home]), scenario, mpu)
+    notes += _threat_notes("end rtl: the return", line, scenario, mpu)
     return Ending(notes=notes)
+
+
+def return_line(pts, checker) -> np.ndarray:
+    """(N, 3) points STEP_M apart or closer along the return from the goal to home, at the
+    goal's height: ArduPlane's RTL tracks the line straight in its north/east offsets from where
+    it set off (:func:`mission.geo.autopilot_leg`) when the checker has a frame, the straight
+    local line otherwise.  Read straight, the ceiling-1 plan's return at 47,8,600 asked 581 m
+    of RTL altitude where ArduPlane's line, 12 km off it, needs 628 m."""
+    goal, home = pts[-1], pts[0]
+    length = float(np.hypot(*(home[:2] - goal[:2])))
+    t = np.linspace(0.0, 1.0, int(min(MAX_POINTS, math.ceil(length / STEP_M) + 2)))
+    if checker.frame is None:
+        xy = goal[:2] + t[:, None] * (home[:2] - goal[:2])
+    else:
+        lat, lon = checker.geodetic
+        x, y = autopilot_leg(checker.frame, (lat[-1], lon[-1]), (lat[0], lon[0]), t)
+        xy = np.column_stack([x, y])
+    return np.column_stack([xy, np.full(len(t), goal[2])])
 
 
 def _final_heading(pts) -> np.ndarray | None:

@@ -110,3 +110,30 @@ def test_rtl_notes_the_altitude_its_straight_return_needs():
     want = need.max() + plan.scenario.uav.min_clearance - home  # about 130 m
     (note,) = [n for n in mission.notes if "RTL altitude" in n]
     assert f"at least {want:.0f} m above home" in note
+
+
+def test_rtl_reads_its_altitude_on_the_autopilots_line_not_the_chord():
+    """A 300 km return due west at 65 degrees: ArduPlane flies it along the parallel (straight in
+    its north/east offsets), which runs about L^2 tan(lat) / (8 R) = 3.8 km south of the local
+    chord at its middle; a 300 m hill there, 3.8 km off the chord, sets the RTL altitude."""
+    y0, height = 50_000.0, 200.0
+    sc = flat_scenario(320_000.0, [10_000, y0, height], [310_000, y0, height], 6)
+    sc["bounds"] = {"x": [0, 320_000], "y": [0, 100_000], "z": [0, 2000]}
+    sc["terrain"] = {"type": "peaks", "cell": 200.0, "peaks": []}
+    free = np.column_stack([np.linspace(60_000, 260_000, 6), np.full(6, y0), np.full(6, height)])
+    flat = hand_plan(sc, free)
+    frame = GeoFrame.for_scenario(Origin(65.0, 10.0, 0.0), flat.scenario)
+    (lat_goal, lat_home), (lon_goal, lon_home) = frame.to_geodetic(
+        np.array([310_000.0, 10_000.0]), np.array([y0, y0])
+    )
+    assert abs(lat_goal - lat_home) < 1e-6  # the chord's two ends lie on one parallel
+    mid_x, mid_y = frame.to_local(lat_goal, (lon_goal + lon_home) / 2)
+    assert 3_500.0 < y0 - mid_y < 4_100.0
+    hill = {"x": float(mid_x), "y": float(mid_y), "height": 300.0, "sx": 600.0, "sy": 600.0}
+    sc["terrain"]["peaks"] = [hill]
+    plan = hand_plan(sc, free)
+    assert float(plan.scenario.terrain_map.height(mid_x, y0)) < 1.0  # nothing under the chord
+    mission = build_mission(plan, Origin(65.0, 10.0, 0.0), end="rtl")
+    (note,) = [n for n in mission.notes if "RTL altitude" in n]
+    need = float(plan.scenario.terrain_map.height(mid_x, mid_y)) + 10.0  # the min_clearance
+    assert f"at least {need:.0f} m above home" in note
