@@ -37,6 +37,8 @@ from uavplan.planner.errors import UserError
 WGS84 = pyproj.Geod(ellps="WGS84")
 POLE_MARGIN_M = 100_000.0
 CENTRE_ITERATIONS = 50
+LOCATION_SCALING_FACTOR = 0.011131884502145034  # ArduPilot: metres per 1e-7 degree
+PX4_EARTH_RADIUS_M = 6_371_000.0
 ORIGIN_FORMAT = "LAT,LON,ALT (degrees, degrees, metres above MSL; south and west negative)"
 
 
@@ -181,6 +183,29 @@ def autopilot_leg(frame: GeoFrame, a_deg, b_deg, t) -> tuple[np.ndarray, np.ndar
     lat = lat_a + t * (lat_b - lat_a)
     scale = math.cos(math.radians((lat_a + lat_b) / 2)) / np.cos(np.radians((lat_a + lat) / 2))
     return frame.to_local(lat, lon_a + t * dlon * scale)
+
+
+def ardupilot_ne(home_deg, lat_deg, lon_deg) -> tuple[np.ndarray, np.ndarray]:
+    """North and east metres of (lat, lon) from ``home_deg`` as ArduPilot reads them
+    (``Location::get_distance_NE``, ``get_vector_xy_from_origin_NE``: latitude difference, and
+    longitude difference times the cosine of the two points' mean latitude, on its sphere of
+    ``LOCATION_SCALING_FACTOR``).  Its fence is read in this plane about the EKF origin (home)."""
+    lat0, lon0 = (float(v) for v in home_deg)
+    lat, lon = np.asarray(lat_deg, dtype=float), np.asarray(lon_deg, dtype=float)
+    dlon = (lon - lon0 + 180.0) % 360.0 - 180.0
+    north = (lat - lat0) * 1e7 * LOCATION_SCALING_FACTOR
+    return north, dlon * 1e7 * LOCATION_SCALING_FACTOR * np.cos(np.radians((lat + lat0) / 2))
+
+
+def haversine_m(a_deg, lat_deg, lon_deg) -> np.ndarray:
+    """Great-circle metres from ``a_deg`` on PX4's sphere (``CONSTANTS_RADIUS_OF_EARTH``)."""
+    lat1, lon1 = (math.radians(float(v)) for v in a_deg)
+    lat2, lon2 = np.radians(lat_deg), np.radians(lon_deg)
+    h = (
+        np.sin((lat2 - lat1) / 2) ** 2
+        + math.cos(lat1) * np.cos(lat2) * np.sin((lon2 - lon1) / 2) ** 2
+    )
+    return 2 * PX4_EARTH_RADIUS_M * np.arcsin(np.sqrt(np.minimum(h, 1.0)))
 
 
 def _centre(origin: Origin, cx: float, cy: float) -> tuple[float, float]:

@@ -120,7 +120,9 @@ evaluated afresh from the control points: the document's own ``feasible``, ``con
 exporters refuse such a plan (:class:`ExportRefused`) unless forced, and a forced export notes
 the reason.
 
-No-fly zones become exclusion circles (``MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION``, radius in metres).
+No-fly zones become exclusion circles (``MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION``, radius in whole
+metres), each as large as every autopilot's reading of it keeps inside the zone
+(:func:`no_fly_fence`): far from home that is smaller than the zone, and a note says by how much.
 When the reduced mission would exceed ``max_items``, the tolerance is loosened until it fits, and
 ``Mission.notes`` says so; it also notes an infeasible plan.
 """
@@ -132,7 +134,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.interpolate import BSpline
-from uavplan.mission.geo import GeoFrame, Origin, autopilot_leg
+from uavplan.mission.geo import (
+    WGS84,
+    GeoFrame,
+    Origin,
+    ardupilot_ne,
+    autopilot_leg,
+    haversine_m,
+)
 from uavplan.planner.errors import UserError
 from uavplan.planner.path import SplineBasis, clamped_knots
 from uavplan.planner.plandoc import PlanDocument
@@ -172,6 +181,8 @@ TURN_STEP_M = 2.0
 TURN_HORIZON_L1 = 5.0
 TURN_SLACK_M = 1e-3  # the turn model's integration noise
 G = 9.80665
+FENCE_BOUNDARY_POINTS = 720
+FENCE_NOTE_M = 1.0  # a fence circle written this much smaller than its zone is noted
 BOW_POINTS = 9  # where the autopilot's line is read along a leg (it bows as a parabola)
 ROLL_LAG_S = 0.6  # the bank's first-order lag: see turn_tracks
 
@@ -718,15 +729,16 @@ def build_mission(
         notes.append(f"exported by force although {ending.refusal}")
     notes += ending.notes
     items += ending.items
+    fence, fence_notes = no_fly_fence(plan, origin, (lat[0], lon[0]))
     return Mission(
         items=[_finite(item) for item in items],
-        fence=no_fly_fence(plan, origin),
+        fence=fence,
         waypoints=len(kept) - 1,
         tolerance_m=checker.tolerance,
         acceptance_radius_m=acceptance,
         acceptance_radii_m=[float(r) for r in radii],
         max_deviation_m=max_deviation_m(checker, kept),
-        notes=notes,
+        notes=notes + fence_notes,
     )
 
 
@@ -932,14 +944,45 @@ def _end_items(end, pts, checker, scenario, home_ground, origin):
     return endings.Ending()
 
 
-def no_fly_fence(plan: PlanDocument, origin: Origin) -> list[FenceCircle]:
+def no_fly_fence(plan: PlanDocument, origin: Origin, home_deg) -> tuple[list[FenceCircle], list]:
+    """The no-fly zones as exclusion circles, each written as the largest whole-metre radius
+    that every reading of the circle keeps inside its zone, and a note naming those written
+    smaller than their zone by more than ``FENCE_NOTE_M``.  An autopilot does not read a circle
+    as the local frame draws it: ArduPilot measures it in metres in its north/east plane about the
+    EKF origin (home, :func:`mission.geo.ardupilot_ne`), where a circle far from home is an
+    ellipse, PX4 on a sphere, QGroundControl on the ellipsoid.  So the radius is the least
+    distance from the centre to the zone's boundary (``FENCE_BOUNDARY_POINTS`` points) in each
+    reading.  Written as the zone's radius, the dense-1 plan's fence at 47,8,400 put legs 20.6 m
+    outside zone 4 (34.8 km) 1514 m inside its circle as ArduPilot reads it: a breach."""
     mpu = plan.scenario.metres_per_unit
     frame = GeoFrame.for_scenario(origin, plan.scenario)
-    fence = []
-    for zone in plan.scenario.no_fly_zones:
-        lat, lon = frame.to_geodetic(zone.x * mpu, zone.y * mpu)
-        fence.append(FenceCircle(float(lat), float(lon), zone.radius * mpu))
-    return fence
+    angle = np.linspace(0.0, 2 * np.pi, FENCE_BOUNDARY_POINTS, endpoint=False)
+    fence, shrunk = [], []
+    for k, zone in enumerate(plan.scenario.no_fly_zones):
+        cx, cy, radius = zone.x * mpu, zone.y * mpu, zone.radius * mpu
+        lat, lon = frame.to_geodetic(cx, cy)
+        b_lat, b_lon = frame.to_geodetic(cx + radius * np.cos(angle), cy + radius * np.sin(angle))
+        centre_n, centre_e = ardupilot_ne(home_deg, lat, lon)
+        n, e = ardupilot_ne(home_deg, b_lat, b_lon)
+        readings = (
+            np.hypot(n - centre_n, e - centre_e).min(),
+            haversine_m((lat, lon), b_lat, b_lon).min(),
+            np.min(WGS84.inv(np.full(len(angle), lon), np.full(len(angle), lat), b_lon, b_lat)[2]),
+        )
+        written = float(math.floor(min(radius, *readings)))
+        fence.append(FenceCircle(float(lat), float(lon), written))
+        if radius - written > FENCE_NOTE_M:
+            shrunk.append((1 - written / radius, k, written, radius))
+    if not shrunk:
+        return fence, []
+    share, k, written, radius = max(shrunk)
+    return fence, [
+        "fence: exclusion circles written smaller than their zones, so that no autopilot's "
+        "reading of a circle reaches outside the zone (ArduPilot reads a circle in its north/east "
+        f"plane about home, where one far from home is an ellipse): {len(shrunk)} of "
+        f"{len(fence)}, by up to {100 * share:.1f} % (no_fly_zones[{k}]: {written:.0f} m for "
+        f"{radius:.0f} m)"
+    ]
 
 
 def _positive(name: str, value: float | None, default: float) -> float:

@@ -170,7 +170,7 @@ def test_without_an_aircraft_every_profiles_turn_is_allowed_for():
 def test_the_paper_plan_keeps_the_default_everywhere():
     mission = build_mission(paper_plan(), ORIGIN)
     assert set(mission.acceptance_radii_m) == {DEFAULT_ACCEPTANCE_RADIUS_M}
-    assert not mission.notes
+    assert not [n for n in mission.notes if "acceptance radius" in n]  # the fence's note stays
 
 
 def test_fitted_radii_read_back_from_wpl_and_plan(tmp_path):

@@ -70,7 +70,8 @@ def test_plan_file_uploads_mission_and_fence_and_reads_back(tmp_path):
         fence = read_back(vehicle, "fence")
     same_items(content["fence"], fence)
     assert [f.command for f in fence] == [5004, 5004]  # MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION
-    assert [f.params[0] for f in fence] == [100000.0, 60000.0]
+    radii = [f.params[0] for f in fence]  # the zones' 100 and 60 km, as autopilots read them
+    assert 0.95 * 100000 < radii[0] <= 100000 and 0.95 * 60000 < radii[1] <= 60000
 
 
 def test_waypoints_file_uploads_the_mission_only(tmp_path):

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import subprocess
 import sys
 from functools import cache
@@ -10,6 +11,7 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
+from pyproj import Geod
 from uavplan.mission.geo import GeoFrame, Origin, autopilot_leg
 from uavplan.mission.mavlink import export_mission, export_with_mission, mavwp, write_atomically
 from uavplan.mission.waypoints import (
@@ -319,7 +321,8 @@ def test_an_infeasible_plan_is_refused_unless_forced():
         export_with_mission(low, ORIGIN, "wpl")
     mission = export_with_mission(low, ORIGIN, "wpl", force=True)[3]
     assert mission.notes and "exported by force although plan: infeasible" in mission.notes[0]
-    assert export_with_mission(paper_plan(), ORIGIN, "wpl")[3].notes == []
+    notes = export_with_mission(paper_plan(), ORIGIN, "wpl")[3].notes
+    assert [n for n in notes if not n.startswith("fence: ")] == []  # the fence's own note only
 
 
 def test_a_document_that_calls_itself_feasible_is_judged_on_its_control_points():
@@ -455,9 +458,10 @@ def test_plan_file_follows_the_qgc_structure(tmp_path):
     assert (fence["version"], fence["polygons"]) == (2, [])
     zones = plan.scenario.no_fly_zones
     assert len(fence["circles"]) == len(zones) == 2
-    for circle, zone in zip(fence["circles"], zones, strict=True):
+    written = [c.radius_m for c in build_mission(plan, ORIGIN, aircraft="c172x").fence]
+    for circle, zone, radius in zip(fence["circles"], zones, written, strict=True):
         assert (circle["inclusion"], circle["version"]) == (False, 1)
-        assert circle["circle"]["radius"] == zone.radius * 1000
+        assert circle["circle"]["radius"] == radius <= zone.radius * 1000
         frame = GeoFrame.for_scenario(ORIGIN, plan.scenario)
         centre = np.array(frame.to_local(*circle["circle"]["center"]))
         assert np.linalg.norm(centre - [zone.x * 1000, zone.y * 1000]) < 1e-3
@@ -467,7 +471,50 @@ def test_plan_file_follows_the_qgc_structure(tmp_path):
 def test_fence_items_are_circle_exclusions():
     mission = build_mission(paper_plan(), ORIGIN)
     assert [c.item().command for c in mission.fence] == [MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION] * 2
-    assert [c.item().params[0] for c in mission.fence] == [100000.0, 60000.0]
+    assert [c.item().params[0] for c in mission.fence] == [c.radius_m for c in mission.fence]
+
+
+@pytest.mark.parametrize("origin", [ORIGIN, Origin(65.0, -18.0, 50.0), Origin(-33.9, 151.2, 0.0)])
+def test_fence_circles_stay_inside_their_zones_as_every_autopilot_reads_them(origin):
+    """Points on a zone's boundary are outside the fence circle in ArduPilot's north/east plane
+    about home (computed here from its formula), on PX4's sphere and on the ellipsoid, and the
+    circle is the largest whole metre that does so; far from home it is smaller than the zone."""
+    plan = paper_plan()
+    mission = build_mission(plan, origin)
+    home = (mission.home.lat, mission.home.lon)
+    frame = GeoFrame.for_scenario(origin, plan.scenario)
+    ang = np.random.default_rng(3).uniform(0, 2 * np.pi, 5000)
+    lsf = 0.011131884502145034
+    for circle, zone in zip(mission.fence, plan.scenario.no_fly_zones, strict=True):
+        r = zone.radius * 1000
+        lat, lon = frame.to_geodetic(
+            zone.x * 1000 + r * np.cos(ang), zone.y * 1000 + r * np.sin(ang)
+        )
+
+        def ne(la, lo):
+            return np.array(
+                [
+                    (la - home[0]) * 1e7 * lsf,
+                    (lo - home[1]) * 1e7 * lsf * np.cos(np.radians((la + home[0]) / 2)),
+                ]
+            )
+
+        ardupilot = np.linalg.norm(ne(lat, lon) - ne(circle.lat, circle.lon)[:, None], axis=0)
+        phi1, phi2 = math.radians(circle.lat), np.radians(lat)
+        h = (
+            np.sin((phi2 - phi1) / 2) ** 2
+            + math.cos(phi1) * np.cos(phi2) * np.sin(np.radians(lon - circle.lon) / 2) ** 2
+        )
+        px4 = 2 * 6_371_000 * np.arcsin(np.sqrt(h))
+        ellipsoid = np.asarray(
+            Geod(ellps="WGS84").inv(
+                np.full(len(ang), circle.lon), np.full(len(ang), circle.lat), lon, lat
+            )[2]
+        )
+        least = min(ardupilot.min(), px4.min(), ellipsoid.min())
+        assert circle.radius_m <= least
+        assert circle.radius_m > least - 2.0  # the largest: whole metres, 720 boundary points
+        assert circle.radius_m < r - 100.0  # hundreds of km from home, ArduPilot's plane bends it
 
 
 # -- bad input ------------------------------------------------------------------------------

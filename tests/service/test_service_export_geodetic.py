@@ -45,11 +45,14 @@ def test_force_exports_it_and_the_notes_say_so(client, infeasible):
 
 
 def test_a_feasible_plan_has_no_notes_and_a_loosened_tolerance_one(client, feasible):
+    def plan_notes(r):  # the fence's note (its circles as autopilots read them) aside
+        return [n for n in notes(r) if not n.startswith("fence: ")]
+
     r = client.post("/export", json={"plan": feasible, "origin": ORIGIN})
-    assert r.status_code == 200 and notes(r) == []
+    assert r.status_code == 200 and plan_notes(r) == []
     r = client.post("/export", json={"plan": feasible, "origin": ORIGIN, "max_items": 30})
     assert r.status_code == 200
-    (note,) = notes(r)
+    (note,) = plan_notes(r)
     assert "tolerance loosened" in note
 
 
