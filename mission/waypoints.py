@@ -91,7 +91,8 @@ Items (seq 0 first):
 0. home, **on the ground under the start**, ``MAV_FRAME_GLOBAL``, altitude
    ``origin.alt + terrain(start)`` (metres above MSL): where the vehicle is to be armed;
 1. ``MAV_CMD_NAV_TAKEOFF`` at the start, to the start's height above that ground
-   (``start z - terrain(start)``, relative to home), param1 the minimum climb pitch of 15 degrees;
+   (``start z - terrain(start)``, relative to home), param1 the minimum climb pitch the aircraft
+   holds at full throttle without losing speed (:func:`mission.takeoff.takeoff_pitch`);
 2. ``MAV_CMD_NAV_WAYPOINT`` for every kept point after the start, altitude
    ``z - terrain(start)`` relative to home, its acceptance radius in param2; the last one is the
    goal;
@@ -134,6 +135,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.interpolate import BSpline
+from uavplan.mission import takeoff
 from uavplan.mission.geo import (
     WGS84,
     GeoFrame,
@@ -164,7 +166,6 @@ MAV_CMD_NAV_RALLY_POINT = 5100
 END_ACTIONS = ("loiter", "rtl", "land", "none")
 DEFAULT_ACCEPTANCE_RADIUS_M = 50.0
 DEFAULT_MAX_ITEMS = 700
-TAKEOFF_MIN_PITCH_DEG = 15.0
 MAX_DENSE_SAMPLES = 100_000
 DENSE_SPACING_M = 12.5  # the widest the dense samples lie, whatever the tolerance (the default's)
 PATH_MISMATCH_LIMIT_M = 1.0
@@ -708,7 +709,12 @@ def build_mission(
             lat[0],
             lon[0],
             pts[0, 2] - ground,
-            (TAKEOFF_MIN_PITCH_DEG, 0.0, 0.0, 0.0),
+            (
+                takeoff.takeoff_pitch(aircraft, origin.alt + ground, origin.alt + pts[0, 2]),
+                0.0,
+                0.0,
+                0.0,
+            ),
         ),
     ]
     items += [
@@ -729,6 +735,9 @@ def build_mission(
         notes.append(f"exported by force although {ending.refusal}")
     notes += ending.notes
     items += ending.items
+    notes += takeoff.climb_out_notes(
+        checker, pts, plan.scenario, aircraft, frame, ground, origin.alt
+    )
     fence, fence_notes = no_fly_fence(plan, origin, (lat[0], lon[0]))
     return Mission(
         items=[_finite(item) for item in items],

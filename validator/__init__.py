@@ -166,14 +166,14 @@ def planning_limits(aircraft: str, unit: str, band_m: tuple[float, float] | None
     From the limits stored in the profile's ``probed`` (measured by flight in JSBSim, see
     :mod:`validator.probe`; ``tests/validator/test_probe.py`` checks they still hold): over the
     altitude band ``band_m`` (metres above MSL) the most demanding of the envelope's limits
-    there (:func:`validator.envelope.band_limits`), or without a band the limits probed at
+    there (:func:`aircraft.envelope.band_limits`), or without a band the limits probed at
     300 m.  The turn radius is that radius times ``TURN_RADIUS_MARGIN``, and the climb angle
     ``CLIMB_MARGIN`` times the smaller of the sustained climb and dive angles (the planner
     applies one angle to climbs and dives alike).  The margins leave room for the autopilot's
     lag in entering turns and climbs, for the spline's curvature between the planner's samples,
     and for the airspeed lost in a climbing turn.
     """
-    from uavplan.validator.envelope import band_limits
+    from uavplan.aircraft.envelope import band_limits
 
     if unit not in ("m", "km"):
         raise UserError(f"unit: expected 'm' or 'km', got {unit!r}")

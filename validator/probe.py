@@ -10,7 +10,12 @@ there), trimmed at cruise, under the validator's own autopilot:
   mean flight-path angle once settled;
 - dive: idle throttle, the elevator holding the overspeed-protection airspeed (where the
   validator's autopilot stops letting a dive build up speed, inside the airspeed band); the dive
-  angle is the mean descent angle once settled.
+  angle is the mean descent angle once settled;
+- takeoff (in the envelope rows only): full throttle, the elevator holding the takeoff speed,
+  ``TAKEOFF_SPEED_FACTOR`` times ``airspeed_min_mps``; the pitch attitude flown is the most a
+  takeoff may hold at that altitude without losing speed (the exporter writes it, in whole
+  degrees, as ``NAV_TAKEOFF``'s minimum pitch).  It used to be 15 degrees for every aircraft:
+  held by the c172x at full throttle, its airspeed fell to 24.3 m/s, 9 below its stall limit.
 
 These are the figures the profile stores under ``probed`` and :func:`validator.planning_limits`
 plans with.
@@ -33,7 +38,9 @@ ENVELOPE_ALTITUDES_M = (0.0, 1500.0, 3000.0)
 FPM = 196.850394  # ft/min per m/s
 SETTLE_S = 40.0
 STEADY_S = 40.0
-SPEED_TO_GAMMA = (0.02, 0.004)  # PI gains, rad per (m/s) and per (m/s * s)
+SPEED_TO_GAMMA = (0.02, 0.004)
+# the takeoff climb's speed over the stall limit: 1.2 V_s, the usual least climb-out speed
+TAKEOFF_SPEED_FACTOR = 1.2  # PI gains, rad per (m/s) and per (m/s * s)
 
 
 def probe_aircraft(name: str, envelope: bool = False) -> dict:
@@ -56,6 +63,7 @@ def envelope_row(profile: dict, altitude: float) -> dict:
     limits = _probe_at(profile, altitude)
     climb = limits["climb"]
     return {
+        "takeoff_pitch_deg": probe_takeoff(profile, altitude)["pitch_deg"],
         "altitude_m": altitude,
         "min_turn_radius_m": limits["min_turn_radius_m"],
         "max_climb_deg": limits["max_climb_deg"],
@@ -78,6 +86,12 @@ def book_climb(profile: dict) -> dict:
         "book_rate_fpm": book["rate_fpm"],
         "error_pct": round(100 * (rate - book["rate_fpm"]) / book["rate_fpm"], 1),
     }
+
+
+def probe_takeoff(profile: dict, altitude: float) -> dict:
+    """Full throttle at the takeoff speed: the pitch, climb angle and airspeed flown."""
+    speed = TAKEOFF_SPEED_FACTOR * profile["airspeed_min_mps"]
+    return probe_path_angle(profile, 1.0, speed, altitude)
 
 
 def _probe_at(profile: dict, altitude: float) -> dict:
@@ -163,14 +177,15 @@ def _steady_path_angle(profile: dict, throttle: float, speed: float, start_z: fl
         err = st.airspeed - speed  # too fast: climb more
         state["integral"] += err * dt
         ap.gamma_cmd = max(-0.6, min(0.6, kp * err + ki * state["integral"]))
-        samples.append((st.gamma, st.airspeed, st.z))
+        samples.append((st.gamma, st.airspeed, st.z, st.theta))
 
     _fly(sim, ap, SETTLE_S, hold_speed)
     samples.clear()
     _fly(sim, ap, STEADY_S, hold_speed)
-    gamma, airspeed, z = np.array(samples).T
+    gamma, airspeed, z, theta = np.array(samples).T
     return {
         "gamma_deg": round(math.degrees(float(gamma.mean())), 2),
+        "pitch_deg": round(math.degrees(float(theta.mean())), 2),
         "airspeed_mps": round(float(airspeed.mean()), 2),
         "airspeed_spread_mps": round(float(airspeed.max() - airspeed.min()), 2),
         "throttle": throttle,

@@ -7,7 +7,7 @@ heading change over a window is the turn it asks, the height gained over a windo
 the climb. A shorter window could not matter (within a second of flight the aircraft absorbs a bend
 by a few metres of cross-track error); no longer one hides a weave or a kink, whose turn shows at
 full strength in the shortest window that spans it. What the aircraft achieves there is its envelope
-(:mod:`validator.envelope`) at the altitude flown, turned into ground terms with the ground speed
+(:mod:`aircraft.envelope`) at the altitude flown, turned into ground terms with the ground speed
 flown there: the tightest ground radius is ``R_min (gs / V_cruise)^2 / (cos(crab) cos(gamma))``.
 ``R_min`` was probed at the cruise airspeed, so the bank limit's lateral acceleration is
 ``V_cruise^2 / R_min``; at bank ``phi`` and path angle ``gamma`` the lift turns the air velocity at
@@ -65,9 +65,9 @@ import math
 
 import numpy as np
 from scipy.spatial import cKDTree
+from uavplan.aircraft.envelope import limits_at
 from uavplan.mission.waypoints import bounds_excursion
 from uavplan.planner.problem import TERMS, PathProblem, inside_length
-from uavplan.validator.envelope import limits_at
 from uavplan.validator.flight import FlightLog
 from uavplan.validator.reference import ReferencePath
 

@@ -2,9 +2,9 @@
 
 import pytest
 from uavplan.aircraft import load_profile, profile_names
+from uavplan.aircraft.envelope import band_limits, limits_at
 from uavplan.planner.errors import UserError
 from uavplan.validator import CLIMB_MARGIN, TURN_RADIUS_MARGIN, planning_limits
-from uavplan.validator.envelope import band_limits, limits_at
 from uavplan.validator.probe import envelope_row, probe_aircraft
 
 
@@ -74,3 +74,45 @@ def test_c172x_climb_against_the_book():
     book = load_profile("c172x")["probed"]["book_climb"]
     assert book["book_rate_fpm"] == 715
     assert book["error_pct"] == pytest.approx(100 * (book["rate_fpm"] / 715 - 1), abs=0.2)
+
+
+def _speed_holding_pitch(profile: dict, pitch_deg: float, seconds: float = 120.0) -> tuple:
+    """Full throttle, wings level, the pitch attitude held at ``pitch_deg`` (as ArduPlane holds
+    its takeoff's minimum pitch): the mean airspeed and climb angle over the last 20 s."""
+    import math
+
+    import numpy as np
+    from uavplan.mission.geo import DEFAULT_ORIGIN
+    from uavplan.validator.probe import _fly
+    from uavplan.validator.start import start_flight
+
+    sim, ap = start_flight(profile, DEFAULT_ORIGIN, 0.0, 0.0, 100.0, 0.0)
+    ap.throttle_override, ap.bank_cmd = 1.0, 0.0
+    samples = []
+
+    def hold(st):
+        ap.gamma_cmd = math.radians(pitch_deg) - st.alpha  # theta_cmd = gamma_cmd + alpha
+        samples.append((st.t, st.airspeed, math.asin(st.vz / max(st.airspeed, 1.0))))
+
+    _fly(sim, ap, seconds, hold)
+    t, speed, gamma = np.array(samples).T
+    last = t > t[-1] - 20.0
+    return float(speed[last].mean()), math.degrees(float(gamma[last].mean()))
+
+
+@pytest.mark.parametrize("name", profile_names())
+def test_the_exported_takeoff_pitch_keeps_the_climb_out_above_the_stall(name):
+    from uavplan.mission.takeoff import takeoff_pitch
+    from uavplan.validator.probe import TAKEOFF_SPEED_FACTOR
+
+    profile = load_profile(name)
+    pitch = takeoff_pitch(name, 0.0, 150.0)
+    speed, gamma = _speed_holding_pitch(profile, pitch)
+    assert speed >= TAKEOFF_SPEED_FACTOR * profile["airspeed_min_mps"] - 0.5
+    assert gamma > 3.0  # and it climbs
+
+
+def test_the_c172x_held_at_the_old_15_degrees_falls_below_its_stall_limit():
+    profile = load_profile("c172x")
+    speed, _ = _speed_holding_pitch(profile, 15.0)
+    assert speed < profile["airspeed_min_mps"]

@@ -5,10 +5,10 @@ import json
 import numpy as np
 import pytest
 from uavplan.aircraft import load_profile
+from uavplan.aircraft.envelope import limits_at
 from uavplan.mission.geo import Origin
 from uavplan.validator import validate_plan
 from uavplan.validator.conditions import STILL_AIR
-from uavplan.validator.envelope import limits_at
 from uavplan.validator.flight import fly
 from uavplan.validator.reference import ReferencePath
 from uavplan.validator.report import build_report

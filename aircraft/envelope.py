@@ -1,14 +1,15 @@
 """The aircraft's limits as a function of altitude: the probed envelope in its profile.
 
 ``profile["probed"]["envelope"]`` holds one row per probe altitude (metres above MSL, at least sea
-level, 1500 m and 3000 m; see :mod:`validator.probe`): ``min_turn_radius_m``, ``max_climb_deg``
-and ``max_dive_deg``.  Between rows the limits are interpolated linearly; beyond the highest row
-they are extrapolated along its last two rows (the climb falls with the air's density, and a
-limit read as constant above the table would be optimistic), never below zero climb; below the
-lowest row the lowest row holds.  The extrapolation only ever makes a limit more demanding (the
-Aerosonde's electric motor loses no power with height in its model, so its climb improves over
-the table: above it, its highest row holds).  A profile without an envelope falls back to its single
-``probed`` figures.
+level, 1500 m and 3000 m; see :mod:`validator.probe`): ``min_turn_radius_m``, ``max_climb_deg``,
+``max_dive_deg`` and ``takeoff_pitch_deg`` (the pitch of a full-throttle climb at the takeoff speed,
+which the exporter writes as the takeoff's minimum pitch). Between rows the limits are interpolated
+linearly; beyond the highest row they are extrapolated along its last two rows (the climb falls with
+the air's density, and a limit read as constant above the table would be optimistic), never below
+zero climb; below the lowest row the lowest row holds. The extrapolation only ever makes a limit
+more demanding (the Aerosonde's electric motor loses no power with height in its model, so its climb
+improves over the table: above it, its highest row holds). A profile without an envelope falls back
+to its single ``probed`` figures.
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ from __future__ import annotations
 import numpy as np
 
 KEYS = ("min_turn_radius_m", "max_climb_deg", "max_dive_deg")
+TAKEOFF_KEY = "takeoff_pitch_deg"  # in the envelope rows only (probed with envelope=True)
 
 
 def envelope_rows(profile: dict) -> list[dict]:
@@ -29,14 +31,15 @@ def envelope_rows(profile: dict) -> list[dict]:
 
 
 def limits_at(profile: dict, altitude_msl_m) -> dict[str, np.ndarray | float]:
-    """``{key: value}`` at ``altitude_msl_m`` (scalar or array) for the keys in :data:`KEYS`."""
+    """``{key: value}`` at ``altitude_msl_m`` (scalar or array) for the keys in :data:`KEYS`, and
+    :data:`TAKEOFF_KEY` where every row has it (lower is the safe side, as for the climb)."""
     rows = envelope_rows(profile)
     if not rows:
         raise ValueError(f"aircraft {profile['name']!r} has no probed limits")
     alt = np.asarray(altitude_msl_m, dtype=float)
     heights = np.array([r["altitude_m"] for r in rows])
     out = {}
-    for key in KEYS:
+    for key in KEYS + ((TAKEOFF_KEY,) if all(TAKEOFF_KEY in r for r in rows) else ()):
         values = np.array([r[key] for r in rows], dtype=float)
         v = np.interp(alt, heights, values)
         if len(rows) >= 2:
