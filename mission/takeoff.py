@@ -9,11 +9,13 @@ plan never looked at, in a direction the file cannot set (the runway's, or the l
   speed.
 - :func:`climb_out_notes`: the launch headings, true, whose straight climb-out would enter a
   no-fly zone, meet the terrain or leave the bounds, climbing at the aircraft's full-throttle
-  climb angle at the ground's altitude (the least over the shipped profiles with no aircraft
-  named), in ``HEADING_STEP_DEG`` steps.  A note names the blocked ones and the clear ones; a
-  mission whose every heading is blocked says so.  On a scenario with a 400 m zone 800 m behind
-  a start 150 m up (at 47,8,400 the c172x climbing at 5.7 degrees reaches that height 1.50 km
-  out), the launch headings 255-285 degrees climb into the zone, and nothing said so.
+  climb angle at cruise speed at the ground's altitude (the envelope's ``max_climb_deg``; the
+  least over the shipped profiles with no aircraft named; at the slower takeoff speed the climb
+  is steeper, so the reach is the longer one), in ``HEADING_STEP_DEG`` steps.  A note names the
+  blocked ones and the clear ones; a mission whose every heading is blocked says so.  On a
+  scenario with a 400 m zone 800 m behind a start 150 m up (at 47,8,400 the c172x climbing at
+  5.7 degrees reaches that height 1.50 km out), the launch headings 255-285 degrees climb into
+  the zone, and nothing said so.
 """
 
 from __future__ import annotations
@@ -35,8 +37,8 @@ def takeoff_pitch(aircraft: str | None, ground_msl_m: float, top_msl_m: float) -
     profile's envelope, probed in JSBSim: ``validator.probe``), the least over the climb's
     altitudes and, with no aircraft named, over every shipped profile, in whole degrees (ArduPlane
     reads param1 as whole degrees, and takes 0 as 4).  A pitch held above it costs speed: at the
-    15 degrees written for every aircraft before, the c172x at full throttle slowed to 24.3 m/s,
-    9 below its stall limit; its probed pitch is 9.8 degrees at sea level, 8.3 at 3000 m."""
+    15 degrees written for every aircraft before, the c172x at full throttle slowed to 25.4 m/s,
+    under its 33 m/s stall limit; its probed pitch is 9.8 degrees at sea level, 8.3 at 3000 m."""
     least = math.inf
     for name in [aircraft] if aircraft else profile_names():
         profile = load_profile(name)

@@ -15,7 +15,8 @@ there), trimmed at cruise, under the validator's own autopilot:
   ``TAKEOFF_SPEED_FACTOR`` times ``airspeed_min_mps``; the pitch attitude flown is the most a
   takeoff may hold at that altitude without losing speed (the exporter writes it, in whole
   degrees, as ``NAV_TAKEOFF``'s minimum pitch).  It used to be 15 degrees for every aircraft:
-  held by the c172x at full throttle, its airspeed fell to 24.3 m/s, 9 below its stall limit.
+  held by the c172x at full throttle, its airspeed fell to 25.4 m/s, under its 33 m/s stall
+  limit (``tests/validator/test_probe.py``).
 
 These are the figures the profile stores under ``probed`` and :func:`validator.planning_limits`
 plans with.
