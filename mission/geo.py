@@ -185,16 +185,15 @@ def autopilot_leg(frame: GeoFrame, a_deg, b_deg, t) -> tuple[np.ndarray, np.ndar
     return frame.to_local(lat, lon_a + t * dlon * scale)
 
 
-def ardupilot_ne(home_deg, lat_deg, lon_deg) -> tuple[np.ndarray, np.ndarray]:
-    """North and east metres of (lat, lon) from ``home_deg`` as ArduPilot reads them
-    (``Location::get_distance_NE``, ``get_vector_xy_from_origin_NE``: latitude difference, and
-    longitude difference times the cosine of the two points' mean latitude, on its sphere of
-    ``LOCATION_SCALING_FACTOR``).  Its fence is read in this plane about the EKF origin (home)."""
-    lat0, lon0 = (float(v) for v in home_deg)
+def ardupilot_distance_m(a_deg, lat_deg, lon_deg) -> np.ndarray:
+    """Metres from ``a_deg`` to (lat, lon) as ArduPilot measures them (``Location::get_distance``:
+    latitude difference, and longitude difference times the cosine of the two points' mean
+    latitude, on its sphere of ``LOCATION_SCALING_FACTOR``).  Its fence checks an exclusion
+    circle this way, from the vehicle to the circle's centre (``AC_PolyFence_loader::breached``)."""
+    lat0, lon0 = (float(v) for v in a_deg)
     lat, lon = np.asarray(lat_deg, dtype=float), np.asarray(lon_deg, dtype=float)
-    dlon = (lon - lon0 + 180.0) % 360.0 - 180.0
-    north = (lat - lat0) * 1e7 * LOCATION_SCALING_FACTOR
-    return north, dlon * 1e7 * LOCATION_SCALING_FACTOR * np.cos(np.radians((lat + lat0) / 2))
+    dlon = ((lon - lon0 + 180.0) % 360.0 - 180.0) * np.cos(np.radians((lat + lat0) / 2))
+    return np.hypot(lat - lat0, dlon) * 1e7 * LOCATION_SCALING_FACTOR
 
 
 def haversine_m(a_deg, lat_deg, lon_deg) -> np.ndarray:

@@ -140,7 +140,7 @@ from uavplan.mission.geo import (
     WGS84,
     GeoFrame,
     Origin,
-    ardupilot_ne,
+    ardupilot_distance_m,
     autopilot_leg,
     haversine_m,
 )
@@ -738,7 +738,7 @@ def build_mission(
     notes += takeoff.climb_out_notes(
         checker, pts, plan.scenario, aircraft, frame, ground, origin.alt
     )
-    fence, fence_notes = no_fly_fence(plan, origin, (lat[0], lon[0]))
+    fence, fence_notes = no_fly_fence(plan, origin)
     return Mission(
         items=[_finite(item) for item in items],
         fence=fence,
@@ -953,16 +953,17 @@ def _end_items(end, pts, checker, scenario, home_ground, origin):
     return endings.Ending()
 
 
-def no_fly_fence(plan: PlanDocument, origin: Origin, home_deg) -> tuple[list[FenceCircle], list]:
+def no_fly_fence(plan: PlanDocument, origin: Origin) -> tuple[list[FenceCircle], list]:
     """The no-fly zones as exclusion circles, each written as the largest whole-metre radius
     that every reading of the circle keeps inside its zone, and a note naming those written
-    smaller than their zone by more than ``FENCE_NOTE_M``.  An autopilot does not read a circle
-    as the local frame draws it: ArduPilot measures it in metres in its north/east plane about the
-    EKF origin (home, :func:`mission.geo.ardupilot_ne`), where a circle far from home is an
-    ellipse, PX4 on a sphere, QGroundControl on the ellipsoid.  So the radius is the least
-    distance from the centre to the zone's boundary (``FENCE_BOUNDARY_POINTS`` points) in each
-    reading.  Written as the zone's radius, the dense-1 plan's fence at 47,8,400 put legs 20.6 m
-    outside zone 4 (34.8 km) 1514 m inside its circle as ArduPilot reads it: a breach."""
+    smaller than their zone by more than ``FENCE_NOTE_M``.  An autopilot does not measure a
+    circle as the local frame draws it: ArduPilot takes the distance from the vehicle to the
+    centre on its flat-earth approximation (:func:`mission.geo.ardupilot_distance_m`), PX4 on a
+    sphere, QGroundControl on the ellipsoid.  So the radius is the least distance from the
+    centre to the zone's boundary (``FENCE_BOUNDARY_POINTS`` points) in each reading.  Written as
+    the zone's radius, the dense-1 plan's zone 4 (34 770 m) at 47,8,400 reached 69 m past the zone
+    as ArduPilot reads it, and the legs, 20.4 m outside the zone, were 36.7 m inside the circle:
+    a fence breach on a legal mission.  Written 34 661 m, they are 70.9 m outside it."""
     mpu = plan.scenario.metres_per_unit
     frame = GeoFrame.for_scenario(origin, plan.scenario)
     angle = np.linspace(0.0, 2 * np.pi, FENCE_BOUNDARY_POINTS, endpoint=False)
@@ -971,10 +972,8 @@ def no_fly_fence(plan: PlanDocument, origin: Origin, home_deg) -> tuple[list[Fen
         cx, cy, radius = zone.x * mpu, zone.y * mpu, zone.radius * mpu
         lat, lon = frame.to_geodetic(cx, cy)
         b_lat, b_lon = frame.to_geodetic(cx + radius * np.cos(angle), cy + radius * np.sin(angle))
-        centre_n, centre_e = ardupilot_ne(home_deg, lat, lon)
-        n, e = ardupilot_ne(home_deg, b_lat, b_lon)
         readings = (
-            np.hypot(n - centre_n, e - centre_e).min(),
+            ardupilot_distance_m((lat, lon), b_lat, b_lon).min(),
             haversine_m((lat, lon), b_lat, b_lon).min(),
             np.min(WGS84.inv(np.full(len(angle), lon), np.full(len(angle), lat), b_lon, b_lat)[2]),
         )
@@ -987,8 +986,8 @@ def no_fly_fence(plan: PlanDocument, origin: Origin, home_deg) -> tuple[list[Fen
     share, k, written, radius = max(shrunk)
     return fence, [
         "fence: exclusion circles written smaller than their zones, so that no autopilot's "
-        "reading of a circle reaches outside the zone (ArduPilot reads a circle in its north/east "
-        f"plane about home, where one far from home is an ellipse): {len(shrunk)} of "
+        "reading of a circle reaches outside the zone (ArduPilot's flat-earth distance, PX4's "
+        f"sphere, the ellipsoid): {len(shrunk)} of "
         f"{len(fence)}, by up to {100 * share:.1f} % (no_fly_zones[{k}]: {written:.0f} m for "
         f"{radius:.0f} m)"
     ]

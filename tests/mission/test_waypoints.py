@@ -476,30 +476,22 @@ def test_fence_items_are_circle_exclusions():
 
 @pytest.mark.parametrize("origin", [ORIGIN, Origin(65.0, -18.0, 50.0), Origin(-33.9, 151.2, 0.0)])
 def test_fence_circles_stay_inside_their_zones_as_every_autopilot_reads_them(origin):
-    """Points on a zone's boundary are outside the fence circle in ArduPilot's north/east plane
-    about home (computed here from its formula), on PX4's sphere and on the ellipsoid, and the
-    circle is the largest whole metre that does so; far from home it is smaller than the zone."""
+    """Points on a zone's boundary are outside the fence circle by ArduPilot's distance to its
+    centre (``Location::get_distance``, computed here from its formula), on PX4's sphere and on
+    the ellipsoid, and the circle is the largest whole metre that does so; a circle of the zone's
+    own radius would reach past the zone in some reading."""
     plan = paper_plan()
     mission = build_mission(plan, origin)
-    home = (mission.home.lat, mission.home.lon)
     frame = GeoFrame.for_scenario(origin, plan.scenario)
     ang = np.random.default_rng(3).uniform(0, 2 * np.pi, 5000)
-    lsf = 0.011131884502145034
+    lsf = 0.011131884502145034  # ArduPilot's LOCATION_SCALING_FACTOR, metres per 1e-7 degree
     for circle, zone in zip(mission.fence, plan.scenario.no_fly_zones, strict=True):
         r = zone.radius * 1000
         lat, lon = frame.to_geodetic(
             zone.x * 1000 + r * np.cos(ang), zone.y * 1000 + r * np.sin(ang)
         )
-
-        def ne(la, lo):
-            return np.array(
-                [
-                    (la - home[0]) * 1e7 * lsf,
-                    (lo - home[1]) * 1e7 * lsf * np.cos(np.radians((la + home[0]) / 2)),
-                ]
-            )
-
-        ardupilot = np.linalg.norm(ne(lat, lon) - ne(circle.lat, circle.lon)[:, None], axis=0)
+        mean = np.radians((lat + circle.lat) / 2)
+        ardupilot = np.hypot(lat - circle.lat, (lon - circle.lon) * np.cos(mean)) * 1e7 * lsf
         phi1, phi2 = math.radians(circle.lat), np.radians(lat)
         h = (
             np.sin((phi2 - phi1) / 2) ** 2
@@ -512,9 +504,8 @@ def test_fence_circles_stay_inside_their_zones_as_every_autopilot_reads_them(ori
             )[2]
         )
         least = min(ardupilot.min(), px4.min(), ellipsoid.min())
-        assert circle.radius_m <= least
+        assert circle.radius_m <= least < r
         assert circle.radius_m > least - 2.0  # the largest: whole metres, 720 boundary points
-        assert circle.radius_m < r - 100.0  # hundreds of km from home, ArduPilot's plane bends it
 
 
 # -- bad input ------------------------------------------------------------------------------
