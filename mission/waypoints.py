@@ -736,7 +736,7 @@ def build_mission(
     notes += ending.notes
     items += ending.items
     notes += takeoff.climb_out_notes(
-        checker, pts, plan.scenario, aircraft, frame, ground, origin.alt
+        checker, pts, pts[kept[1]], plan.scenario, aircraft, frame, ground, origin.alt
     )
     fence, fence_notes = no_fly_fence(plan, origin)
     return Mission(

@@ -30,6 +30,14 @@ def takeoff_note(mission) -> str | None:
     return notes[0] if notes else None
 
 
+def _in_arcs(heading: float, arcs: str) -> bool:
+    for lo, hi in re.findall(r"(\d+)-(\d+)", arcs):
+        lo, hi = int(lo), int(hi)
+        if (lo <= heading <= hi) if lo <= hi else (heading >= lo or heading <= hi):
+            return True
+    return False
+
+
 @pytest.mark.parametrize(("aircraft", "pitch"), [("c172x", 9.0), ("aerosonde", 14.0), (None, 9.0)])
 def test_the_takeoff_pitch_is_the_aircrafts_own(aircraft, pitch):
     mission = build_mission(east_plan(), ORIGIN, aircraft=aircraft)
@@ -64,6 +72,22 @@ def test_a_start_by_the_edge_of_the_bounds_blocks_the_headings_beyond_it():
     note = takeoff_note(build_mission(plan, ORIGIN, aircraft="c172x"))
     reach = float(re.search(r"height (\d+) m along", note)[1])  # 150 m / tan(5.7 degrees)
     assert 1450 < reach < 1550
-    # a climb-out leaves the bounds within acos(500 / reach) = 70.5 degrees of north
-    blocked = re.search(r"launched towards (\d+)-(\d+) degrees beyond the bounds", note)
-    assert 285 <= int(blocked[1]) <= 295 and 65 <= int(blocked[2]) <= 75
+    # a climb-out leaves the bounds within acos(500 / reach) = 70.5 degrees of north, and a
+    # climb to the west turns back east through the north, 2 turn radii up: beyond them too
+    blocked = re.search(r"launched towards ([\d\-, ]+) degrees beyond the bounds", note)[1]
+    assert all(_in_arcs(h, blocked) for h in (295.0, 0.0, 65.0, 275.0))
+    clear = re.search(r"launch towards ([\d\-, ]+) degrees \(true\)$", note)[1]
+    assert _in_arcs(90.0, clear) and _in_arcs(180.0, clear)
+
+
+def test_the_turn_after_the_climb_is_checked_as_the_autopilot_homes_on_the_first_waypoint():
+    """ArduPlane ends the takeoff where the climb ends and flies to the first waypoint with no
+    cross-track, turning at its bank limit: launched north, the c172x climbs 1.5 km clear of a
+    zone 2.5 km north-east of the start, then turns east into it on the way to the goal."""
+    plan = east_plan([{"x": 3500.0, "y": 8000.0, "radius": 300.0}])
+    note = takeoff_note(build_mission(plan, ORIGIN, aircraft="c172x"))
+    assert note is not None and "then turns straight for the first waypoint" in note
+    blocked = re.search(r"launched towards ([\d\-, ]+) degrees into a no-fly zone", note)[1]
+    assert _in_arcs(0.0, blocked) and not _in_arcs(180.0, blocked)
+    clear = re.search(r"launch towards ([\d\-, ]+) degrees \(true\)$", note)[1]
+    assert _in_arcs(180.0, clear) and _in_arcs(90.0, clear)
