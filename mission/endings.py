@@ -30,6 +30,11 @@ through a no-fly zone and, at an RTL altitude of 100 m, into the ridge the plan 
   that line (ArduPlane ``RTL_ALTITUDE``, PX4 ``RTL_RETURN_ALT``), and the radar and artillery
   it flies through.
 
+- ``loiter`` (the default): ``NAV_LOITER_UNLIM`` at the goal with its radius written
+  (:func:`mission.waypoints.loiter_radius`, the aircraft's turn at its bank limit plus 10 %).
+  The circle is refused if it enters a no-fly zone or passes lower than ``uav.min_clearance``
+  above the terrain; leaving the bounds and crossing threat circles are noted.
+
 A refused end action stops the export unless it is forced, as a refused plan does.
 """
 
@@ -155,6 +160,41 @@ def return_line(pts, checker) -> np.ndarray:
         x, y = autopilot_leg(checker.frame, (lat[-1], lon[-1]), (lat[0], lon[0]), t)
         xy = np.column_stack([x, y])
     return np.column_stack([xy, np.full(len(t), goal[2])])
+
+
+def loiter(pts, checker, scenario, mpu: float, radius: float) -> Ending:
+    """What the circle of ``radius`` round the goal, at its height, meets: a refusal if it enters
+    a no-fly zone or passes lower than ``uav.min_clearance`` above the terrain, a note if it
+    leaves the bounds (no terrain is known beyond them) or crosses threat circles."""
+    goal = pts[-1]
+    angle = np.linspace(0.0, 2 * np.pi, max(64, math.ceil(2 * np.pi * radius / STEP_M)))
+    ring = np.column_stack(
+        [
+            goal[0] + radius * np.cos(angle),
+            goal[1] + radius * np.sin(angle),
+            np.full(len(angle), goal[2]),
+        ]
+    )
+    what = f"end loiter: the vehicle circles the goal at {radius:.0f} m"
+    circles = np.column_stack([checker.zone_centres, checker.zone_radius]).reshape(-1, 3)
+    for zone in range(len(circles)):
+        inside = inside_length(ring, circles[zone][None])
+        if inside > 0:
+            return Ending(
+                refusal=f"{what}, and that circle crosses no_fly_zones[{zone}] "
+                f"({_distance(inside)} inside)"
+            )
+    clearance = float((goal[2] - checker._ground(ring)).min())
+    if clearance < checker.h_min - 1e-6:
+        return Ending(
+            refusal=f"{what}, and that circle's least height above the terrain is "
+            f"{clearance:.1f} m, under uav.min_clearance ({checker.h_min:.1f} m)"
+        )
+    notes = []
+    out = _outside_bounds(ring[:, :2], scenario.bounds, mpu)
+    if out is not None:
+        notes.append(f"{what}, and that circle leaves the bounds at {_at(scenario, mpu)(out)}")
+    return Ending(notes=notes + _threat_notes(f"{what}; it", ring, scenario, mpu))
 
 
 def _final_heading(pts) -> np.ndarray | None:

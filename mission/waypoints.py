@@ -183,6 +183,7 @@ TURN_HORIZON_L1 = 5.0
 TURN_SLACK_M = 1e-3  # the turn model's integration noise
 G = 9.80665
 FENCE_BOUNDARY_POINTS = 720
+LOITER_MARGIN = 0.1  # the loiter circle's radius over the aircraft's turn at its bank limit
 FENCE_NOTE_M = 1.0  # a fence circle written this much smaller than its zone is noted
 BOW_POINTS = 9  # where the autopilot's line is read along a leg (it bows as a parabola)
 ROLL_LAG_S = 0.6  # the bank's first-order lag: see turn_tracks
@@ -445,6 +446,18 @@ class TurnModel:
         l1 = gains["l1_damping"] * gains["l1_period_s"] * v / math.pi
         bank = math.radians(profile["bank_limit_deg"])
         return cls(name, v, float(l1), bank, ROLL_LAG_S)
+
+
+def loiter_radius(aircraft: str | None) -> float:
+    """The radius written for the loiter at the goal: the aircraft's turn at cruise speed and its
+    bank limit, ``V^2 / (g tan(bank))``, plus ``LOITER_MARGIN``, in whole metres; the largest of
+    the shipped profiles' with no aircraft named.  Written as 0 (the vehicle's default,
+    ArduPlane's ``WP_LOITER_RAD`` of 60 m) it asked the c172x, which turns no tighter than
+    441 m at 30 degrees of bank, for a circle it flies wider, over ground nobody checked: on the
+    generated ``metres-302`` (audit) its 438 m circle passed 16.3 m above a ridge, under the
+    plan's 50 m clearance."""
+    radii = [m.speed_mps**2 / (G * math.tan(m.bank_limit_rad)) for m in turn_models(aircraft)]
+    return float(math.ceil(max(radii) * (1 + LOITER_MARGIN)))
 
 
 def turn_models(aircraft: str | None) -> list[TurnModel]:
@@ -728,7 +741,7 @@ def build_mission(
         )
         for k, r in zip(kept[1:], radii, strict=True)
     ]
-    ending = _end_items(end, pts, checker, plan.scenario, ground, origin)
+    ending = _end_items(end, pts, checker, plan.scenario, ground, origin, aircraft)
     if ending.refusal and not force:
         raise ExportRefused(f"{ending.refusal}; not exported (force to export anyway)")
     if ending.refusal:
@@ -923,7 +936,7 @@ def _fit_items(checker: _LegChecker, room: int) -> tuple[list[int], list[str]]:
     return fitted, [note]
 
 
-def _end_items(end, pts, checker, scenario, home_ground, origin):
+def _end_items(end, pts, checker, scenario, home_ground, origin, aircraft=None):
     """The end action's items (altitudes relative to home, ``home_ground`` metres above z = 0),
     notes and refusal, as :class:`mission.endings.Ending`."""
     from uavplan.mission import endings
@@ -932,9 +945,16 @@ def _end_items(end, pts, checker, scenario, home_ground, origin):
     mpu = scenario.metres_per_unit
     lat, lon = (float(v) for v in frame.to_geodetic(pts[-1, 0], pts[-1, 1]))
     if end == "loiter":
+        radius = loiter_radius(aircraft)
+        ending = endings.loiter(pts, checker, scenario, mpu, radius)
         alt = pts[-1, 2] - home_ground
-        item = MissionItem(MAV_CMD_NAV_LOITER_UNLIM, MAV_FRAME_GLOBAL_RELATIVE_ALT, lat, lon, alt)
-        return endings.Ending(items=[item])
+        params = (0.0, 0.0, radius, 0.0)  # param3: the radius, clockwise
+        ending.items = [
+            MissionItem(
+                MAV_CMD_NAV_LOITER_UNLIM, MAV_FRAME_GLOBAL_RELATIVE_ALT, lat, lon, alt, params
+            )
+        ]
+        return ending
     if end == "rtl":
         ending = endings.return_home(pts, checker, scenario, mpu, home_ground)
         ending.items = [MissionItem(MAV_CMD_NAV_RETURN_TO_LAUNCH, MAV_FRAME_MISSION)]

@@ -137,3 +137,36 @@ def test_rtl_reads_its_altitude_on_the_autopilots_line_not_the_chord():
     (note,) = [n for n in mission.notes if "RTL altitude" in n]
     need = float(plan.scenario.terrain_map.height(mid_x, mid_y)) + 10.0  # the min_clearance
     assert f"at least {need:.0f} m above home" in note
+
+
+def test_loiter_writes_the_aircrafts_own_circle():
+    from uavplan.mission.waypoints import MAV_CMD_NAV_LOITER_UNLIM
+
+    plan = straight_plan()
+    for aircraft, radius in (("c172x", 486.0), ("aerosonde", 101.0), (None, 486.0)):
+        (item,) = [i for i in build_mission(plan, ORIGIN, aircraft=aircraft).items[-1:]]
+        assert item.command == MAV_CMD_NAV_LOITER_UNLIM
+        # V^2 / (g tan bank) + 10 %, up: 50^2 / (9.80665 tan 30) = 441.5, 25^2 / (g tan 35) = 91.0
+        assert item.params[2] == radius
+
+
+def test_loiter_round_a_goal_by_a_hill_is_refused():
+    # 486 m east of the goal, a hill 250 m high: the c172x's 486 m circle at 200 m flies over its
+    # top, the path (ending at the goal) and the Aerosonde's 101 m circle keep far from it
+    hill = {"x": GOAL_X + 486.0, "y": 2000.0, "height": 250.0, "sx": 150.0, "sy": 150.0}
+    plan = straight_plan(terrain={"type": "peaks", "cell": 10.0, "peaks": [hill]})
+    assert plan.feasible
+    with pytest.raises(ExportRefused, match=r"end loiter: .* 486 m.* under uav.min_clearance"):
+        build_mission(plan, ORIGIN, aircraft="c172x")
+    # the Aerosonde's 100 m circle stays clear of it
+    assert build_mission(plan, ORIGIN, aircraft="aerosonde").items
+
+
+def test_loiter_into_a_zone_is_refused_and_one_past_the_bounds_noted():
+    zone = {"x": GOAL_X, "y": 2700.0, "radius": 300.0}  # 400 m from the goal, off the path
+    plan = straight_plan(no_fly_zones=[zone])
+    with pytest.raises(ExportRefused, match=r"end loiter: .* crosses no_fly_zones\[0\]"):
+        build_mission(plan, ORIGIN, aircraft="c172x")
+    near_edge = straight_plan(bounds={"x": [0, 4300], "y": [0, 4000], "z": [0, 1000]})
+    notes = build_mission(near_edge, ORIGIN, aircraft="c172x").notes
+    assert any("end loiter: " in n and "leaves the bounds" in n for n in notes)
