@@ -147,6 +147,7 @@ from uavplan.mission.geo import (
 from uavplan.planner.errors import UserError
 from uavplan.planner.path import SplineBasis, clamped_knots
 from uavplan.planner.plandoc import PlanDocument
+from uavplan.planner.problem import TERMS, PathProblem
 
 # MAVLink numbers (common.xml); kept here so this module needs no pymavlink
 MAV_FRAME_GLOBAL = 0
@@ -298,6 +299,7 @@ class _LegChecker:
         sc = plan.scenario
         self.mpu = sc.metres_per_unit
         self.terrain = sc.terrain_map
+        self.problem = PathProblem(sc)  # its per-leg terrain kernel walks every cell a leg crosses
         self.h_min = sc.uav.min_clearance * self.mpu
         self.clearance = pts[:, 2] - self._ground(pts)
         zones = np.array([(z.x, z.y, z.radius) for z in sc.no_fly_zones]).reshape(-1, 3) * self.mpu
@@ -381,7 +383,22 @@ class _LegChecker:
         leg[:, 0] += np.interp(s, t, bow[:, 0])
         leg[:, 1] += np.interp(s, t, bow[:, 1])
         need = self.clearance_floor(self.clearance[i : j + 1].min())
-        return bool((leg[:, 2] - self._ground(leg)).min() >= need - 1e-6)
+        if (leg[:, 2] - self._ground(leg)).min() < need - 1e-6:
+            return False
+        return self._clear_between_samples(i, j, need)
+
+    def _clear_between_samples(self, i: int, j: int, need: float) -> bool:
+        """Whether the flown leg keeps ``need`` above every map cell it crosses, not only at the
+        dense samples: a leg across a cell's corner between two samples used to pass unread
+        (the generated ``ceiling-301`` at 0,30,1200, audited: 19.69 m above a cell for 1.8 m of
+        a leg whose rule asked 21.05 m).  The planner's per-leg terrain kernel reads the leg's
+        ``BOW_POINTS - 1`` pieces, lowered by what ``need`` asks over ``uav.min_clearance``."""
+        line = self.flown(i, j)
+        line[:, 2] -= need - self.h_min
+        legs = np.stack([line[:-1], line[1:]], axis=1) / self.mpu
+        still = np.zeros_like(legs)
+        depth = self.problem.sampled_terms(legs, still, still)[:, TERMS.index("terrain")]
+        return bool((depth * self.mpu <= 1e-6).all())
 
     def clearance_floor(self, low):
         """The least height above the terrain a leg or a cut turn may fly over a stretch where

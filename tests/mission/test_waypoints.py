@@ -591,3 +591,32 @@ def test_cli_export_bad_input_is_one_line_and_writes_nothing(tmp_path):
         assert run.returncode == 2
         assert run.stderr.count("\n") == 1 and word in run.stderr and "Traceback" not in run.stderr
         assert not out.exists()
+
+
+def test_a_leg_across_a_cells_corner_between_two_samples_is_refused():
+    """A leg whose samples all clear the ground can still cross the corner of a tall cell
+    between two of them: 2.8 m of a leg at 100 m through a 150 m cell, none of its samples
+    (12.5 m apart) inside.  Read at the samples alone it passed."""
+    from uavplan.mission.waypoints import _LegChecker
+    from uavplan.validator.synthetic import flat_scenario, hand_plan
+
+    sc = flat_scenario(4000.0, [500, 500, 100], [3500, 3500, 100], 6)
+    heights = np.zeros((40, 40))
+    heights[10, 10] = 150.0  # x in [1000, 1100), y in [1000, 1100)
+    sc["terrain"] = {"type": "grid", "origin": [0, 0], "cell": 100.0, "heights": heights.tolist()}
+    free = np.column_stack([np.linspace(800, 3200, 6), np.linspace(800, 3200, 6) + 600, [100] * 6])
+    plan = hand_plan(sc, free)
+
+    def checker_along(offset):  # the line x + y = 2200 - offset, sampled 12.5 m apart
+        direction = np.array([1.0, -1.0]) / math.sqrt(2)
+        start = np.array([1000.0, 1200.0 - offset]) - 3.1 * direction  # no sample in the cell
+        xy = start + np.arange(20)[:, None] * 12.5 * direction
+        pts = np.column_stack([xy, np.full(20, 100.0)])
+        return _LegChecker(pts, plan, 25.0), pts
+
+    clip, pts = checker_along(2.0)
+    inside = (pts[:, 0] >= 1000) & (pts[:, 0] < 1100) & (pts[:, 1] >= 1000) & (pts[:, 1] < 1100)
+    assert not inside.any() and clip.clearance.min() == 100.0  # every sample clears the cell
+    assert not clip.ok(0, len(pts) - 1)
+    clear, _ = checker_along(-3.0)  # the same line 2.1 m off the corner
+    assert clear.ok(0, len(pts) - 1)
