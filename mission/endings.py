@@ -23,8 +23,8 @@ through a no-fly zone and, at an RTL altitude of 100 m, into the ridge the plan 
   for a goal 250 m above the ground.  A curved approach (a loiter down to a low altitude, as
   QGroundControl's landing pattern has) is not built.
 - ``rtl``: ``NAV_RETURN_TO_LAUNCH`` is the vehicle's own return, home at its RTL altitude,
-  which the file cannot set, along the line ArduPlane flies from the goal (straight in its
-  north/east offsets, :func:`return_line`; it bows off the local chord on a long return).
+  which the file cannot set, along the way ArduPlane flies home from the goal (it homes on the
+  bearing to home, :func:`return_line`; it bends off the local chord on a long return).
   That line is checked: if it crosses a no-fly zone the return is refused; otherwise a note
   gives the least RTL altitude above home that keeps ``uav.min_clearance`` over the terrain on
   that line (ArduPlane ``RTL_ALTITUDE``, PX4 ``RTL_RETURN_ALT``), and the radar and artillery
@@ -44,7 +44,7 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from uavplan.mission.geo import autopilot_leg
+from uavplan.mission.geo import ardupilot_homing
 from uavplan.planner.problem import inside_length
 
 LAND_GLIDE_DEG = 6.0
@@ -54,6 +54,7 @@ LAND_ROLLOUT_M = 200.0
 LAND_MAX_SLOPE_DEG = 3.0
 STEP_M = 12.5  # the spacing of the checks along an approach or a return (the dense path's)
 MAX_POINTS = 200_000
+RTL_STEP_M = 200.0  # the homing return is integrated this far a step, then read every STEP_M
 
 
 @dataclass
@@ -146,20 +147,22 @@ def return_home(pts, checker, scenario, mpu: float, home_ground: float) -> Endin
 
 def return_line(pts, checker) -> np.ndarray:
     """(N, 3) points STEP_M apart or closer along the return from the goal to home, at the
-    goal's height: ArduPlane's RTL tracks the line straight in its north/east offsets from where
-    it set off (:func:`mission.geo.autopilot_leg`) when the checker has a frame, the straight
-    local line otherwise.  Read straight, the ceiling-1 plan's return at 47,8,600 asked 581 m
-    of RTL altitude where ArduPlane's line, 12 km off it, needs 628 m."""
+    goal's height: ArduPlane's RTL homes with no cross-track (:func:`mission.geo.ardupilot_homing`,
+    read every ``RTL_STEP_M`` and joined straight) when the checker has a frame, the straight
+    local line otherwise.  Read on the straight local line, the ceiling-1 plan's return at
+    47,8,600 asked 581 m of RTL altitude; ArduPlane's way, 12 km off it, needs 628 m."""
     goal, home = pts[-1], pts[0]
-    length = float(np.hypot(*(home[:2] - goal[:2])))
-    t = np.linspace(0.0, 1.0, int(min(MAX_POINTS, math.ceil(length / STEP_M) + 2)))
     if checker.frame is None:
-        xy = goal[:2] + t[:, None] * (home[:2] - goal[:2])
+        corners = np.vstack([goal[:2], home[:2]])
     else:
         lat, lon = checker.geodetic
-        x, y = autopilot_leg(checker.frame, (lat[-1], lon[-1]), (lat[0], lon[0]), t)
-        xy = np.column_stack([x, y])
-    return np.column_stack([xy, np.full(len(t), goal[2])])
+        way = ardupilot_homing((lat[-1], lon[-1]), (lat[0], lon[0]), RTL_STEP_M)
+        corners = np.column_stack(checker.frame.to_local(*way))
+    legs = np.hypot(*np.diff(corners, axis=0).T)
+    along = np.r_[0.0, np.cumsum(legs)]
+    s = np.linspace(0.0, along[-1], int(min(MAX_POINTS, math.ceil(along[-1] / STEP_M) + 2)))
+    xy = np.column_stack([np.interp(s, along, corners[:, 0]), np.interp(s, along, corners[:, 1])])
+    return np.column_stack([xy, np.full(len(s), goal[2])])
 
 
 def loiter(pts, checker, scenario, mpu: float, radius: float) -> Ending:

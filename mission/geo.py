@@ -39,6 +39,7 @@ POLE_MARGIN_M = 100_000.0
 CENTRE_ITERATIONS = 50
 LOCATION_SCALING_FACTOR = 0.011131884502145034  # ArduPilot: metres per 1e-7 degree
 PX4_EARTH_RADIUS_M = 6_371_000.0
+HOMING_MAX_STEPS = 100_000
 ORIGIN_FORMAT = "LAT,LON,ALT (degrees, degrees, metres above MSL; south and west negative)"
 
 
@@ -194,6 +195,32 @@ def ardupilot_distance_m(a_deg, lat_deg, lon_deg) -> np.ndarray:
     lat, lon = np.asarray(lat_deg, dtype=float), np.asarray(lon_deg, dtype=float)
     dlon = ((lon - lon0 + 180.0) % 360.0 - 180.0) * np.cos(np.radians((lat + lat0) / 2))
     return np.hypot(lat - lat0, dlon) * 1e7 * LOCATION_SCALING_FACTOR
+
+
+def ardupilot_homing(a_deg, b_deg, step_m: float) -> tuple[np.ndarray, np.ndarray]:
+    """(lat, lon) every ``step_m`` of the way a vehicle under ArduPilot flies from ``a_deg`` to
+    ``b_deg`` when it homes with no cross-track (its RTL: ``do_RTL`` sets the previous waypoint
+    to the vehicle, so it steers for the bearing to home from wherever it is): each step on the
+    ellipsoid along the flat-earth bearing to ``b_deg`` from the point reached
+    (``Location::get_bearing_to``: the latitude difference against the longitude difference
+    times the cosine of the mean latitude); the last point is ``b_deg``.  On a long return this
+    is neither the geodesic nor the line straight in north/east offsets from the start (by an
+    outside audit's integration, up to 878 m off that line on a 697 km return)."""
+    lat, lon = (float(v) for v in a_deg)
+    lat_b, lon_b = (float(v) for v in b_deg)
+    lats, lons = [lat], [lon]
+    for _ in range(HOMING_MAX_STEPS):
+        dlon = (lon_b - lon + 180.0) % 360.0 - 180.0
+        north = lat_b - lat
+        east = dlon * math.cos(math.radians((lat + lat_b) / 2))
+        if math.hypot(north, east) * 1e7 * LOCATION_SCALING_FACTOR <= step_m:
+            break
+        lon, lat, _ = WGS84.fwd(lon, lat, math.degrees(math.atan2(east, north)), step_m)
+        lats.append(lat)
+        lons.append(lon)
+    lats.append(lat_b)
+    lons.append(lon_b)
+    return np.array(lats), np.array(lons)
 
 
 def haversine_m(a_deg, lat_deg, lon_deg) -> np.ndarray:

@@ -173,3 +173,25 @@ def test_the_autopilot_leg_north_south_is_the_meridian():
     x, y = autopilot_leg(frame, (47.0, 8.0), (47.9, 8.0), np.linspace(0, 1, 7))
     assert np.abs(x).max() < 1e-6
     assert np.all(np.diff(y) > 0)
+
+
+def test_ardupilots_homing_ends_at_home_and_bends_off_the_fixed_line():
+    """ArduPlane's RTL steers for the flat-earth bearing to home taken afresh at every step: on a
+    700 km return from 66 N to 64 N every step heads that way (checked against the formula here)
+    and the way leaves the line fixed in north/east offsets from its start by far more than a
+    leg's tolerance."""
+    from uavplan.mission.geo import ardupilot_homing
+
+    a, b = (66.0, 20.0), (64.0, 5.0)
+    lat, lon = ardupilot_homing(a, b, 200.0)
+    assert (lat[-1], lon[-1]) == b
+    azimuth, _, steps = GEOD.inv(lon[:-2], lat[:-2], lon[1:-1], lat[1:-1])
+    assert np.allclose(steps, 200.0)
+    mean = np.radians((lat[:-2] + b[0]) / 2)
+    bearing = np.degrees(np.arctan2((b[1] - lon[:-2]) * np.cos(mean), b[0] - lat[:-2]))
+    assert np.allclose(azimuth, bearing, atol=1e-6)
+    frame = GeoFrame.for_bounds(Origin(65.0, 12.5, 0.0), (-400_000, 400_000), (-200_000, 200_000))
+    x, y = frame.to_local(lat, lon)
+    fx, fy = autopilot_leg(frame, a, b, np.linspace(0, 1, 4001))
+    off = np.hypot(x[:, None] - fx[None], y[:, None] - fy[None]).min(axis=1)
+    assert off.max() > 100.0
