@@ -125,15 +125,12 @@ def return_home(pts, checker, scenario, mpu: float, home_ground: float) -> Endin
     start) meets on the line it flies (:func:`return_line`): a refusal if it crosses a no-fly
     zone, otherwise notes of the RTL altitude it needs and of the threats on it."""
     line = return_line(pts, checker)
-    circles = np.column_stack([checker.zone_centres, checker.zone_radius]).reshape(-1, 3)
-    for zone in range(len(circles)):
-        inside = inside_length(line, circles[zone][None])
-        if inside > 0:
-            return Ending(
-                refusal=f"end rtl: the vehicle returns home from the goal on its own line, and "
-                f"that line crosses no_fly_zones[{zone}] ({_distance(inside)} inside); the "
-                "return is not planned"
-            )
+    crossed = _zone_entered(line, checker)
+    if crossed:
+        return Ending(
+            refusal="end rtl: the vehicle returns home from the goal on its own way, and that "
+            f"way crosses {crossed}; the return is not planned"
+        )
     ground = checker._ground(line)
     need = float((ground + checker.h_min).max() - home_ground)
     notes = [
@@ -179,14 +176,9 @@ def loiter(pts, checker, scenario, mpu: float, radius: float) -> Ending:
         ]
     )
     what = f"end loiter: the vehicle circles the goal at {radius:.0f} m"
-    circles = np.column_stack([checker.zone_centres, checker.zone_radius]).reshape(-1, 3)
-    for zone in range(len(circles)):
-        inside = inside_length(ring, circles[zone][None])
-        if inside > 0:
-            return Ending(
-                refusal=f"{what}, and that circle crosses no_fly_zones[{zone}] "
-                f"({_distance(inside)} inside)"
-            )
+    crossed = _zone_entered(ring, checker)
+    if crossed:
+        return Ending(refusal=f"{what}, and that circle crosses {crossed}")
     clearance = float((goal[2] - checker._ground(ring)).min())
     if clearance < checker.h_min - 1e-6:
         return Ending(
@@ -209,6 +201,16 @@ def _final_heading(pts) -> np.ndarray | None:
         return None
     d = goal - pts[far[-1], :2]
     return d / np.hypot(*d)
+
+
+def _zone_entered(line, checker) -> str | None:
+    """ "no_fly_zones[k] (L inside)" for the first zone the polyline ``line`` (N, 3) enters."""
+    circles = np.column_stack([checker.zone_centres, checker.zone_radius]).reshape(-1, 3)
+    for zone in range(len(circles)):
+        inside = inside_length(line, circles[zone][None])
+        if inside > 0:
+            return f"no_fly_zones[{zone}] ({_distance(inside)} inside)"
+    return None
 
 
 def _zone(checker, k: int) -> np.ndarray:
