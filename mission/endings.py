@@ -145,21 +145,17 @@ def return_home(pts, checker, scenario, mpu: float, home_ground: float) -> Endin
 def return_line(pts, checker) -> np.ndarray:
     """(N, 3) points STEP_M apart or closer along the return from the goal to home, at the
     goal's height: ArduPlane's RTL homes with no cross-track (:func:`mission.geo.ardupilot_homing`,
-    read every ``RTL_STEP_M`` and joined straight) when the checker has a frame, the straight
-    local line otherwise.  Read on the straight local line, the ceiling-1 plan's return at
-    47,8,600 asked 581 m of RTL altitude; ArduPlane's way, 12 km off it, needs 628 m."""
-    goal, home = pts[-1], pts[0]
-    if checker.frame is None:
-        corners = np.vstack([goal[:2], home[:2]])
-    else:
-        lat, lon = checker.geodetic
-        way = ardupilot_homing((lat[-1], lon[-1]), (lat[0], lon[0]), RTL_STEP_M)
-        corners = np.column_stack(checker.frame.to_local(*way))
+    read every ``RTL_STEP_M`` and joined straight).  Read on the straight local line, the
+    ceiling-1 plan's return at 47,8,600 asked 581 m of RTL altitude; ArduPlane's way, 12 km off
+    it, needs 628 m."""
+    lat, lon = checker.geodetic
+    way = ardupilot_homing((lat[-1], lon[-1]), (lat[0], lon[0]), RTL_STEP_M)
+    corners = np.column_stack(checker.frame.to_local(*way))
     legs = np.hypot(*np.diff(corners, axis=0).T)
     along = np.r_[0.0, np.cumsum(legs)]
     s = np.linspace(0.0, along[-1], int(min(MAX_POINTS, math.ceil(along[-1] / STEP_M) + 2)))
     xy = np.column_stack([np.interp(s, along, corners[:, 0]), np.interp(s, along, corners[:, 1])])
-    return np.column_stack([xy, np.full(len(s), goal[2])])
+    return np.column_stack([xy, np.full(len(s), pts[-1, 2])])
 
 
 def loiter(pts, checker, scenario, mpu: float, radius: float) -> Ending:

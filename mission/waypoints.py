@@ -287,14 +287,14 @@ def segment_distances(points: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.nd
 
 class _LegChecker:
     """Decides whether the leg between dense samples i and j is acceptable: the straight leg,
-    moved by the bow of the line the autopilot flies between the two waypoints (``frame``
-    given, :func:`mission.geo.autopilot_leg`)."""
+    moved by the bow of the line the autopilot flies between the two waypoints
+    (:func:`mission.geo.autopilot_leg`, in ``frame``)."""
 
-    def __init__(self, pts: np.ndarray, plan: PlanDocument, tolerance_m: float, frame=None):
+    def __init__(self, pts: np.ndarray, plan: PlanDocument, tolerance_m: float, frame: GeoFrame):
         self.pts = pts
         self.tolerance = tolerance_m
         self.frame = frame
-        self.geodetic = None if frame is None else frame.to_geodetic(pts[:, 0], pts[:, 1])
+        self.geodetic = frame.to_geodetic(pts[:, 0], pts[:, 1])
         self._bows: dict[tuple[int, int], np.ndarray] = {}
         sc = plan.scenario
         self.mpu = sc.metres_per_unit
@@ -328,9 +328,7 @@ class _LegChecker:
 
     def bow(self, i: int, j: int) -> np.ndarray:
         """(BOW_POINTS, 2): the autopilot's line from sample i to j less the straight leg, at
-        even fractions of it (zeros without a frame)."""
-        if self.frame is None:
-            return np.zeros((BOW_POINTS, 2))
+        even fractions of it."""
         if (i, j) not in self._bows:
             self._bows[i, j] = self._bow(i, j)
         return self._bows[i, j]

@@ -612,7 +612,7 @@ def test_a_leg_across_a_cells_corner_between_two_samples_is_refused():
         start = np.array([1000.0, 1200.0 - offset]) - 3.1 * direction  # no sample in the cell
         xy = start + np.arange(20)[:, None] * 12.5 * direction
         pts = np.column_stack([xy, np.full(20, 100.0)])
-        return _LegChecker(pts, plan, 25.0), pts
+        return _LegChecker(pts, plan, 25.0, GeoFrame.for_scenario(ORIGIN, plan.scenario)), pts
 
     clip, pts = checker_along(2.0)
     inside = (pts[:, 0] >= 1000) & (pts[:, 0] < 1100) & (pts[:, 1] >= 1000) & (pts[:, 1] < 1100)
