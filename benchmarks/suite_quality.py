@@ -27,6 +27,7 @@ the route stage.
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import os
 import sys
@@ -88,19 +89,28 @@ def run(name, algorithm, init, seed, max_fe, copies, cells, folder, route, seede
 
 def load_best(names: list[str], folder: str, best_file: Path) -> dict:
     """The stored table, each entry checked by evaluating its vector again."""
+    table = json.loads(best_file.read_text()) if best_file.exists() else {}
+    for name in list(table):
+        if name in names and not _still_valid(table[name], Path(folder) / f"{name}.json"):
+            print(f"stale best-known entry dropped: {name} ({table[name]['cost']})")
+            del table[name]
+    return table
+
+
+def _still_valid(entry: dict, scenario_file: Path) -> bool:
+    """Whether the entry's vector is still feasible at its stored cost (the problem may have
+    changed since it was written: a stricter constraint, another reading of a term)."""
+    return _valid(str(scenario_file), entry["cost"], tuple(entry["x"]))
+
+
+@functools.cache
+def _valid(scenario_file: str, cost: float, x: tuple) -> bool:
     from uavplan.planner.problem import PathProblem
     from uavplan.planner.scenario import Scenario
 
-    table = json.loads(best_file.read_text()) if best_file.exists() else {}
-    for name in list(table):
-        if name not in names:
-            continue
-        scenario = Scenario.model_validate_json((Path(folder) / f"{name}.json").read_text())
-        f, v = PathProblem(scenario).evaluate(np.array(table[name]["x"])[None])
-        if v[0] != 0 or abs(f[0] - table[name]["cost"]) > 1e-6 * abs(table[name]["cost"]):
-            print(f"stale best-known entry dropped: {name} ({table[name]['cost']} -> {f[0]})")
-            del table[name]
-    return table
+    scenario = Scenario.model_validate_json(Path(scenario_file).read_text())
+    f, v = PathProblem(scenario).evaluate(np.array(x)[None])
+    return bool(v[0] == 0 and abs(f[0] - cost) <= 1e-6 * abs(cost))
 
 
 def record_best(table: dict, rec: dict) -> bool:
@@ -122,11 +132,15 @@ def record_best(table: dict, rec: dict) -> bool:
     return changed
 
 
-def save_best(table: dict, best_file: Path) -> None:
-    """Write the table, keeping any better entry another process wrote meanwhile."""
+def save_best(table: dict, best_file: Path, folder: str) -> None:
+    """Write the table, keeping any better entry another process wrote meanwhile, if it is
+    still valid (not the stale entry this process dropped on loading)."""
     on_disk = json.loads(best_file.read_text()) if best_file.exists() else {}
     for name, entry in on_disk.items():
         mine = table.get(name)
+        ours = mine is not None and entry["x"] == mine["x"]
+        if not ours and not _still_valid(entry, Path(folder) / f"{name}.json"):
+            continue  # nor its by_spec, written under the same old problem
         if mine is None or entry["cost"] < mine["cost"]:
             table[name] = {**entry, "by_spec": mine.get("by_spec", {}) if mine else {}}
         specs = table[name].setdefault("by_spec", {})
@@ -350,7 +364,7 @@ def main(argv=None) -> int:
         for rec in json.loads(Path(args.backfill).read_text()):
             if rec["name"] in names:
                 record_best(table, rec)
-        save_best(table, best_file)
+        save_best(table, best_file, folder)
         return 0
     if args.report:
         records = json.loads(Path(args.report).read_text())
@@ -364,7 +378,7 @@ def main(argv=None) -> int:
             rec = fut.result()
             records.append(rec)
             if not args.no_record and record_best(table, rec):
-                save_best(table, best_file)
+                save_best(table, best_file, folder)
             print(f"\r{k}/{len(jobs)} runs", end="", file=sys.stderr, flush=True)
     print(file=sys.stderr)
     if args.json:
