@@ -814,7 +814,7 @@ def export_refusal(plan: PlanDocument, report: dict | None = None) -> str | None
 
 
 def constraint_refusal(plan: PlanDocument) -> str | None:
-    """The paper's constraints the plan's control points break, evaluated afresh on its samples
+    """The paper's constraints the plan's control points break, evaluated afresh by the model
     (the document's own ``feasible``, ``violation`` and ``constraints`` are not trusted: an
     edited document that calls a weave feasible is still refused), in one line; None when none
     is broken."""
@@ -827,7 +827,7 @@ def constraint_refusal(plan: PlanDocument) -> str | None:
             f"control_points: the plan has {ctrl.shape[1]}, its scenario asks for "
             f"{problem.n_free + 2} (path.control_points plus start and goal)"
         )
-    terms = dict(zip(TERMS, problem.sampled_terms(*problem.basis.evaluate(ctrl))[0], strict=True))
+    terms = dict(zip(TERMS, problem.control_point_terms(ctrl)[0], strict=True))
     broken = [k for k in CONSTRAINT_TERMS if terms[k] > 0]
     if not broken:
         return None

@@ -36,7 +36,7 @@ import math
 import numpy as np
 from scipy.interpolate import BSpline
 from uavplan.planner.path import SplineBasis, clamped_knots
-from uavplan.planner.problem import TERMS, PathProblem
+from uavplan.planner.problem import SLOPE, TERMS, PathProblem
 from uavplan.planner.violations import worst_point_on_leg
 
 DENSE_FACTOR = 10
@@ -129,7 +129,8 @@ def _shape_excess(problem: PathProblem, ctrl: np.ndarray, n: int):
     its point (None where the limit holds), read from the analytic derivatives at ``n``
     uniform parameters and at every knot: a cubic's curvature can peak at a knot between two
     samples (on a generated maze, 5.4 % above the limit at u = 7/12, with every sample within
-    it)."""
+    it); and from the model's search of each span's highest curvature and steepest slope
+    (``PathProblem.span_peaks``), which finds the spike of a near cusp however narrow."""
     degree = min(3, len(ctrl) - 1)
     knots = clamped_knots(len(ctrl), degree)
     u = np.union1d(np.linspace(0.0, 1.0, n), knots)
@@ -143,6 +144,14 @@ def _shape_excess(problem: PathProblem, ctrl: np.ndarray, n: int):
     uav = problem.scenario.uav
     over = bend / uav.max_curvature - 1.0
     steep = angle - uav.max_climb_deg
+    if len(ctrl) == problem.n_free + 2:  # the model's own search: a cusp's spike can be
+        # narrower than the dense grid
+        peaks, at = problem.span_peaks(ctrl)
+        slopes, at_slope = problem.span_peaks(ctrl, kind=SLOPE)
+        k, j = int(np.argmax(peaks)), int(np.argmax(slopes))
+        u = np.append(u, [at[k], at_slope[j]])
+        over = np.append(over, [peaks[k] / uav.max_curvature - 1.0, -np.inf])
+        steep = np.append(steep, [-np.inf, np.degrees(np.arctan(slopes[j])) - uav.max_climb_deg])
     out = []
     for excess in (over, steep):
         k = int(np.argmax(excess))

@@ -33,9 +33,17 @@ curvature, which is a property of the curve at each sample:
   is lowest where it enters or leaves it).  The paper's ``g_i`` is one number per segment; the
   worst depth is the segment's version of its point depth (the paper writes it with the sign
   flipped) and, like it, is 0 exactly when the leg clears the terrain everywhere;
-- curvature: ``c - c_max`` where positive, ``c = |r' x r''| / |r'|^3`` in 1/unit, per sample;
+- curvature: ``c - c_max`` where positive, ``c = |r' x r''| / |r'|^3`` in 1/unit, per sample,
+  plus, for each knot span of the spline, the excess of the highest curvature anywhere on it
+  (``_span_peak``, to 0.1 % of the limit).  The samples alone let a path through three almost
+  coincident control points turn 19.5 times tighter than the limit between two of them and
+  read feasible (the best path known of the suite's ``boxed-2``, by SHADE at 200 000 FEs, and
+  9 more of 72 generated scenarios' best paths broke the limit between samples); a path the
+  model calls feasible must be one the aircraft can turn;
 - climb: ``|theta| - theta_max`` in **radians** where positive, ``theta = atan(|dz| / |dxy|)`` per
-  leg (the paper gives no unit; radians keep the term on the scale of the others);
+  leg (the paper gives no unit; radians keep the term on the scale of the others), plus, for
+  each knot span, the excess of its steepest tangent (``_span_peak`` again): a tangent can be
+  steeper than every chord;
 - no-fly: ``R - d`` where positive, ``d`` the horizontal distance from the zone centre to each
   leg, so a leg that clips a zone between two samples counts.
 """
@@ -54,6 +62,18 @@ from uavplan.planner.scenario import Scenario
 TERMS = ("radar", "artillery", "length", "terrain", "curvature", "climb", "no_fly")
 COST_TERMS = TERMS[:3]
 CONSTRAINT_TERMS = TERMS[3:]
+# the search for each knot span's highest curvature (_span_peak): pieces are halved, down to
+# this width of the span, until none can be 0.1 % above the limit, or once the limit is
+# broken, 50 % above the highest value found, or 10 times the limit is found
+SPAN_MIN_WIDTH = 1e-7
+SPAN_LIMIT_RTOL = 1e-3
+SPAN_PEAK_RTOL = 0.5
+SPAN_ENOUGH = 10.0
+SPAN_STACK = 64
+# a span standing still (its control points coincide: the bounds clip them to one corner) has
+# no bound anywhere; the search gives up there after this many pieces
+SPAN_MAX_PIECES = 512
+CURVATURE, SLOPE = 0, 1  # what _span_peak looks for
 TERRAIN_SHIFT = 3  # tiles of 2**3 cells a side, whose highest cell lets a leg skip the walk
 
 
@@ -107,8 +127,11 @@ class PathProblem:
         return out
 
     def _decoded(self, X: np.ndarray) -> np.ndarray:
-        """(3 * samples, P, 3): positions, then r', then r'' at the samples, from one product."""
-        ctrl = self._ctrl_by_index(X)
+        """(3 * samples + 3 * n_spans, P, 3): positions, r' and r'' at the samples, then the
+        spans' coefficients of dr/dt (:class:`planner.path.SplineBasis`), from one product."""
+        return self._product(self._ctrl_by_index(X))
+
+    def _product(self, ctrl: np.ndarray) -> np.ndarray:
         k, p, _ = ctrl.shape
         return (self.basis.stacked @ ctrl.reshape(k, p * 3)).reshape(-1, p, 3)
 
@@ -116,23 +139,54 @@ class PathProblem:
         """Positions, r' and r'' at the samples, each (P, samples, 3)."""
         out = self._decoded(X).transpose(1, 0, 2)
         n = self.basis.samples
-        return out[:, :n], out[:, n : 2 * n], out[:, 2 * n :]
+        return out[:, :n], out[:, n : 2 * n], out[:, 2 * n : 3 * n]
 
     # -- evaluation -------------------------------------------------------------------------
     def terms(self, X: np.ndarray) -> np.ndarray:
         """(P, 7) array of the separate terms, in the order of :data:`TERMS`."""
-        return self._kernel(self._decoded(X), self.basis.samples)
+        return self._kernel(self._decoded(X), self.basis.samples, self.basis.n_spans)
+
+    def control_point_terms(self, ctrl: np.ndarray) -> np.ndarray:
+        """The terms of the splines of control points ``ctrl`` (P, n_free + 2, 3), start and
+        goal included, taken as they are (not sorted)."""
+        curve = self._product(np.ascontiguousarray(np.asarray(ctrl, float).transpose(1, 0, 2)))
+        return self._kernel(curve, self.basis.samples, self.basis.n_spans)
 
     def sampled_terms(self, pos: np.ndarray, d1: np.ndarray, d2: np.ndarray) -> np.ndarray:
-        """The terms of already sampled curves: positions, r' and r'' each (P, samples, 3)."""
+        """The terms of already sampled curves: positions, r' and r'' each (P, samples, 3).
+        Only the samples are known, so the curvature is read at them alone (no span peaks)."""
         curve = np.concatenate([pos, d1, d2], axis=1).transpose(1, 0, 2)
-        return self._kernel(np.ascontiguousarray(curve), pos.shape[1])
+        return self._kernel(np.ascontiguousarray(curve), pos.shape[1], 0)
 
-    def _kernel(self, curve: np.ndarray, samples: int) -> np.ndarray:
+    def span_peaks(
+        self, ctrl: np.ndarray, exact: bool = True, kind: int = CURVATURE
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """The highest curvature (``kind`` CURVATURE) or steepest slope ``|dz| / |dxy|``
+        (SLOPE) on each knot span of the spline of control points ``ctrl`` (n_free + 2, 3)
+        and its parameter ``u`` in [0, 1]: two (n_spans,) arrays.  ``exact`` pins each peak
+        to 0.1 %; else they are read as the cost kernel reads them (a breach's size loosely,
+        see ``_span_peak``), so that they add up to its terms."""
+        ctrl = np.asarray(ctrl, dtype=float)
+        rows = (self.basis.spans @ ctrl)[:, None]  # (3 * n_spans, 1, 3)
+        limit = self._limits[1] if kind == CURVATURE else math.tan(self._limits[2])
+        limit, rtol = (0.0, SPAN_LIMIT_RTOL) if exact else (limit, SPAN_PEAK_RTOL)
+        stack = np.empty((SPAN_STACK, 20))
+        spans = range(self.basis.n_spans)
+        peaks = [_span_peak(rows, 3 * s, 0, limit, rtol, stack, kind) for s in spans]
+        k, t = np.array(peaks, dtype=float).reshape(-1, 2).T
+        return k, (np.arange(len(t)) + t) / max(len(t), 1)
+
+    def point_at(self, x: np.ndarray, u: float) -> np.ndarray:
+        """The point of the decoded curve of ``x`` (D,) at the spline parameter ``u``."""
+        ctrl = self.control_points(np.asarray(x, float)[None])[0]
+        degree = self.basis.degree
+        return BSpline(clamped_knots(len(ctrl), degree), ctrl, degree)(u)
+
+    def _kernel(self, curve: np.ndarray, samples: int, spans: int) -> np.ndarray:
         t = self.terrain
         grid = t.heights, t.x0, t.y0, t.cell, self._tiles, TERRAIN_SHIFT
         limits = self._radars, self._artillery, self._no_fly, self._limits
-        return _terms_kernel(curve, samples, *grid, *limits, self._by_leg)
+        return _terms_kernel(curve, samples, spans, *grid, *limits, self._by_leg)
 
     def evaluate(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Cost f (P,) and total violation lambda (P,); one row is one function evaluation."""
@@ -280,14 +334,17 @@ def inside_length(path: np.ndarray, circles: np.ndarray) -> float:
 
 @numba.njit(cache=True, fastmath=False)
 def _terms_kernel(
-    curve, N, heights, x0, y0, cell, tiles, shift, radars, artillery, no_fly, limits, by_leg
+    curve, N, spans, heights, x0, y0, cell, tiles, shift, radars, artillery, no_fly, limits, by_leg
 ):
-    # curve[i, p] is sample i of individual p; curve[N + i, p] its r', curve[2N + i, p] its r''
+    # curve[i, p] is sample i of individual p; curve[N + i, p] its r', curve[2N + i, p] its r'';
+    # curve[3N + 3s : 3N + 3s + 3, p] the power coefficients of dr/dt on knot span s
     P = curve.shape[1]
     ny, nx = heights.shape
     h_min, c_max, theta_max = limits[0], limits[1], limits[2]
-    tan2_max = math.tan(theta_max) ** 2
+    tan_max = math.tan(theta_max)
+    tan2_max = tan_max**2
     out = np.zeros((P, 7))
+    stack = np.empty((SPAN_STACK, 20))
     for p in range(P):
         radar = art = length = terrain = curv = climb = nofly = 0.0
         ci = _clamped_cell(curve[0, p, 0], x0, cell, nx)
@@ -334,6 +391,14 @@ def _terms_kernel(
                 if not depth + h_min <= 0:  # NaN passes on
                     terrain += depth + h_min
             ci, cj = ce, cf
+        for s in range(spans):
+            row = 3 * N + 3 * s
+            peak, _ = _span_peak(curve, row, p, c_max, SPAN_PEAK_RTOL, stack, CURVATURE)
+            if peak > c_max:
+                curv += peak - c_max
+            steep, _ = _span_peak(curve, row, p, tan_max, SPAN_PEAK_RTOL, stack, SLOPE)
+            if steep > tan_max:
+                climb += math.atan(steep) - theta_max
         out[p, 0] = radar
         out[p, 1] = art
         out[p, 2] = length
@@ -342,6 +407,131 @@ def _terms_kernel(
         out[p, 5] = climb
         out[p, 6] = nofly
     return out
+
+
+@numba.njit(cache=True)
+def _span_peak(curve, row, p, c_max, peak_rtol, stack, kind):
+    """``(value, t)``: the highest curvature (``kind`` CURVATURE) or the steepest climb or dive
+    as a slope ``|z'| / |(x', y')|`` (``kind`` SLOPE) on one knot span and where, ``t`` in
+    [0, 1], with ``q = dr/dt = c0 + c1 t + c2 t^2`` in ``curve[row : row + 3, p]``; ``c_max``
+    is the limit of that value; ``stack`` is scratch space, ``SPAN_STACK`` x 20: a piece
+    ``[a, b]`` and ``q``, ``q'``, ``W = q x q'`` at each end.
+
+    A grid misses it: near three almost coincident control points the curve slows into a knot
+    and turns within a sliver of the span (on the suite's ``boxed-2`` the best path known bent
+    19.5 times tighter than the limit at t = 0.024, where 100 samples, the knots and the
+    slowest point all read it within the limit), and an optimizer pushes the spike between
+    whatever points are read.  So this is a branch and bound: every piece of the span whose
+    bound can still beat ``c_max`` by ``SPAN_LIMIT_RTOL`` is halved, down to
+    ``SPAN_MIN_WIDTH``, and once a value above ``c_max`` is found, only the pieces that can
+    still beat it by ``peak_rtol``, and none once ``SPAN_ENOUGH`` times the limit is found:
+    whether a path keeps the limit is read to 0.1 %, and the size of a breach, which only
+    ranks infeasible paths, more loosely (a random path is full of near-cusps, each a deep
+    search to pin down).  On a piece the curvature ``|q x q'| / |q|^3`` is bounded
+    by the convex hulls of its two quadratics' Bernstein coefficients: ``|q x q'|`` by the
+    largest of ``W0, W1, W2``, and ``|q|`` from below by the least of ``Q0, Q1, Q2`` along
+    the direction of ``q`` at the piece's middle; the slope likewise, ``|z'|`` by the
+    largest ``|Q_z|`` and ``|(x', y')|`` from below along the middle's horizontal direction.
+
+    The slope because the paper's climb is the chord's, per leg: a tangent steeper than
+    every chord (at the foot of a climb, or between two samples) is a climb too; seeded
+    GBSO-CR's plans of the suite's ``metres-1`` (seeds 2 and 4, 8 degree limit) climbed
+    0.13 and 0.19 degrees steeper than the limit where no chord did."""
+    c = curve[row : row + 3, p]
+    # squares throughout (values, bounds): no roots in the loop
+    stack[0, 0], stack[0, 1] = 0.0, 1.0
+    best, best_t = _push_state(stack[0], 2, c, 0.0, kind), 0.0
+    k = _push_state(stack[0], 11, c, 1.0, kind)
+    if k > best:
+        best, best_t = k, 1.0
+    limit = (c_max * (1 + SPAN_LIMIT_RTOL)) ** 2
+    top = 1
+    pieces = 0
+    while top > 0 and pieces < SPAN_MAX_PIECES:
+        top -= 1
+        pieces += 1
+        piece = stack[top]
+        a, b = piece[0], piece[1]
+        enough = limit
+        if best > c_max * c_max:
+            if c_max > 0 and best > (SPAN_ENOUGH * c_max) ** 2:
+                break
+            enough = max(enough, best * (1 + peak_rtol) ** 2)
+        if _piece_bound2(c, piece, 0.5 * (b - a), kind) <= enough:
+            continue
+        if b - a < SPAN_MIN_WIDTH or top + 2 > stack.shape[0]:
+            continue
+        m = 0.5 * (a + b)
+        right = stack[top + 1]
+        right[:] = piece
+        right[0] = m
+        k = _push_state(right, 2, c, m, kind)  # the right half starts at m ...
+        piece[1] = m
+        piece[11:20] = right[2:11]  # ... where the left half ends
+        if k > best:
+            best, best_t = k, m
+        top += 2
+    return math.sqrt(best), best_t
+
+
+@numba.njit(cache=True, inline="always")
+def _push_state(row, at, c, t, kind):
+    """Write ``q``, ``q'`` and ``W = q x q'`` at ``t`` into ``row[at : at + 9]``; the squared
+    curvature or slope there (0 at a standstill: a straight path through coincident control
+    points; a vertical tangent's slope is inf)."""
+    q0 = c[0, 0] + t * (c[1, 0] + t * c[2, 0])
+    q1 = c[0, 1] + t * (c[1, 1] + t * c[2, 1])
+    q2 = c[0, 2] + t * (c[1, 2] + t * c[2, 2])
+    d0, d1, d2 = c[1, 0] + 2 * t * c[2, 0], c[1, 1] + 2 * t * c[2, 1], c[1, 2] + 2 * t * c[2, 2]
+    w0, w1, w2 = q1 * d2 - q2 * d1, q2 * d0 - q0 * d2, q0 * d1 - q1 * d0
+    row[at], row[at + 1], row[at + 2] = q0, q1, q2
+    row[at + 3], row[at + 4], row[at + 5] = d0, d1, d2
+    row[at + 6], row[at + 7], row[at + 8] = w0, w1, w2
+    if kind == SLOPE:
+        h2 = q0 * q0 + q1 * q1
+        return q2 * q2 / h2 if h2 > 0 else (math.inf if q2 != 0 else 0.0)
+    s2 = q0 * q0 + q1 * q1 + q2 * q2
+    return (w0 * w0 + w1 * w1 + w2 * w2) / (s2 * s2 * s2) if s2 > 0 else 0.0
+
+
+@numba.njit(cache=True, inline="always")
+def _piece_bound2(c, piece, h, kind):
+    """A bound on the squared curvature or slope over the piece ``[a, b]`` of half-width ``h``
+    (inf where ``q``, or its horizontal part, may vanish), from the states at its ends stored
+    in ``piece``."""
+    qa, da, wa = piece[2:5], piece[5:8], piece[8:11]
+    qb, wb = piece[11:14], piece[17:20]
+    e0, e1, e2 = c[2, 0], c[2, 1], c[2, 2]
+    # Bernstein middle coefficients: Q1 = q(a) + h q'(a), W1 = W(a) + h W'(a), W' = 2 q x c2
+    q1 = (qa[0] + h * da[0], qa[1] + h * da[1], qa[2] + h * da[2])
+    if kind == SLOPE:
+        rise2 = max(qa[2] * qa[2], q1[2] * q1[2], qb[2] * qb[2])
+        mx = 0.25 * (qa[0] + qb[0]) + 0.5 * q1[0]
+        my = 0.25 * (qa[1] + qb[1]) + 0.5 * q1[1]
+        run = min(qa[0] * mx + qa[1] * my, q1[0] * mx + q1[1] * my, qb[0] * mx + qb[1] * my)
+        if not run > 0:
+            return math.inf
+        return rise2 * (mx * mx + my * my) / (run * run)
+    wr = (qa[1] * e2 - qa[2] * e1, qa[2] * e0 - qa[0] * e2, qa[0] * e1 - qa[1] * e0)
+    w1 = (wa[0] + 2 * h * wr[0], wa[1] + 2 * h * wr[1], wa[2] + 2 * h * wr[2])
+    turn2 = max(_dot(wa, wa), _dot(w1, w1), _dot(wb, wb))
+    mid = (
+        0.25 * (qa[0] + qb[0]) + 0.5 * q1[0],
+        0.25 * (qa[1] + qb[1]) + 0.5 * q1[1],
+        0.25 * (qa[2] + qb[2]) + 0.5 * q1[2],
+    )
+    # |q| >= min over the coefficients of their component along mid: floor / |mid|
+    floor = min(_dot(qa, mid), _dot(q1, mid), _dot(qb, mid))
+    if not floor > 0:
+        return math.inf
+    n2 = _dot(mid, mid)
+    f2 = floor * floor
+    return turn2 * (n2 * n2 * n2) / (f2 * f2 * f2)
+
+
+@numba.njit(cache=True, inline="always")
+def _dot(u, v):
+    return u[0] * v[0] + u[1] * v[1] + u[2] * v[2]
 
 
 @numba.njit(cache=True, inline="always")

@@ -12,7 +12,7 @@ from uavplan.mission.waypoints import ExportRefused
 from uavplan.planner.flown import breaches, flown_check, max_deviation
 from uavplan.planner.path import SplineBasis
 from uavplan.planner.plandoc import flown_feasible, parse_plan, summary
-from uavplan.planner.problem import PathProblem
+from uavplan.planner.problem import TERMS, PathProblem
 from uavplan.planner.scenario import load_scenario, parse_scenario
 
 from tests.mission.test_waypoints import ORIGIN, _cli, hand_laid_plan, paper_plan
@@ -113,15 +113,22 @@ def test_the_arch_bends_tighter_at_its_top_than_its_samples_say():
     """The arch's curvature |r' x r''| / |r'|^3 peaks at its top, u = 1/2: r' = (150, 0),
     r'' = (0, -600), so 90 000 / 150^3 = 1/37.5 per km; at the samples u = 1/3, 2/3 it is
     100 000 / (500/3)^3 = 0.0216 and at the ends 0.0067.  A limit of 0.025 (a 40 km radius) holds
-    at every sample and is broken by 1/(37.5 * 0.025) - 1 = 6.67 % at the top."""
+    at every sample and is broken by 1/(37.5 * 0.025) - 1 = 6.67 % at the top: the dense check
+    says so, and so does the model, which reads each span's highest curvature (the arch is one
+    span): 1/37.5 - 0.025 over the middle leg, at the top."""
     doc = bezier_scenario(zone=None)
     doc["uav"]["max_curvature"] = 0.025
     plan = hand_laid_plan(parse_scenario(doc), ARCH_FREE)
-    assert plan.feasible and plan.constraints.curvature == 0
     assert plan.flown_check.curvature == pytest.approx(1 / (37.5 * 0.025) - 1, abs=1e-9)
     assert plan.flown_check.curvature_at == pytest.approx([50.0, 75.0, 0.5], abs=1e-9)
+    assert not plan.feasible
+    assert plan.constraints.curvature == pytest.approx(1 / 37.5 - 0.025, rel=1e-9)
+    (v,) = plan.violations
+    assert (v.constraint, v.i_start, v.i_end) == ("curvature", 1, 2)
+    assert (v.x, v.y, v.z) == pytest.approx((50.0, 75.0, 0.5), abs=1e-9)
     doc = plan.model_dump(mode="json")
     assert not flown_feasible(doc)
+    assert "INFEASIBLE (violation 0.001667: curvature 0.001667)" in summary(doc)
     assert "bends 6.67 % tighter than uav.max_curvature allows at (50, 75)" in summary(doc)
 
 
@@ -129,14 +136,20 @@ def test_a_hump_climbs_steeper_at_its_foot_than_its_first_leg():
     """x = 100 u, z = 0.5 + 0.9 u (1 - u) (control heights 0.5, 0.8, 0.8, 0.5): the tangent at
     the start climbs atan(0.9 / 100) = 0.516 degrees, the first sampled leg (to u = 1/3, 0.2 km
     up over 33.3 km) atan(0.006) = 0.344.  A limit of 0.4 degrees holds on the legs and is
-    broken by 0.116 at the foot (more than the 0.1 degree slack)."""
+    broken by 0.116 at the foot (more than the 0.1 degree slack): the dense check says so, and
+    so does the model, which reads each span's steepest tangent (the hump is one span; the
+    foot and the descent at its end are as steep, the search keeps the first)."""
     doc = bezier_scenario(zone=None)
     doc["goal"] = {"x": 100, "y": 0, "z": 0.5}
     doc["uav"]["max_climb_deg"] = 0.4
     free = [[100 / 3, 0.0, 0.8], [200 / 3, 0.0, 0.8]]
     plan = hand_laid_plan(parse_scenario(doc), free)
-    assert plan.feasible and plan.constraints.climb == 0
     foot = np.degrees(np.arctan(0.9 / 100))
+    assert not plan.feasible and plan.constraints.terrain == plan.constraints.curvature == 0
+    assert plan.constraints.climb == pytest.approx(np.radians(foot - 0.4), rel=1e-9)
+    (v,) = plan.violations
+    assert v.constraint == "climb" and (v.i_start, v.i_end) in ((0, 1), (2, 3))
+    assert (v.x, v.z) in ((pytest.approx(0.0, abs=1e-9), 0.5), (pytest.approx(100.0), 0.5))
     assert plan.flown_check.climb == pytest.approx(foot - 0.4, abs=1e-9)
     at = plan.flown_check.climb_at
     assert at[0] in (pytest.approx(0.0, abs=1e-9), pytest.approx(100.0, abs=1e-9))
@@ -160,9 +173,14 @@ def test_a_flown_exposure_the_samples_miss_is_noted():
 def test_red_12s_flown_spline_enters_zone_0_nearly_a_kilometre():
     problem = PathProblem(load_scenario(RED_12))
     ctrl = np.array(RED_12_CTRL)
-    cost, violation = problem.evaluate(problem.canonical(ctrl[1:-1].ravel()[None]))
-    assert violation[0] == 0  # the paper's model, on the 8 samples: feasible
+    x = problem.canonical(ctrl[1:-1].ravel()[None])
+    terms = dict(zip(TERMS, problem.terms(x)[0], strict=True))
+    assert terms["no_fly"] == 0  # the model's legs, between 8 samples, miss the zone
+    # ... and the curve turns 580 times tighter than the limit near its end, which the
+    # samples missed too (feasible before the model read each span's highest curvature)
+    assert terms["curvature"] > 0 and terms["terrain"] == terms["climb"] == 0
     check = flown_check(problem, ctrl)
+    assert check["curvature"] > 500
     assert check["no_fly"] == pytest.approx(0.9194, abs=1e-3)
     assert check["no_fly_zone"] == 0
     x, y, _ = check["no_fly_at"]

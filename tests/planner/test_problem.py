@@ -5,7 +5,7 @@ import pytest
 from scipy.interpolate import BSpline
 from uavplan.planner.errors import UserError
 from uavplan.planner.path import clamped_knots
-from uavplan.planner.problem import TERMS, PathProblem, block_max, inside_length
+from uavplan.planner.problem import SLOPE, TERMS, PathProblem, block_max, inside_length
 from uavplan.planner.scenario import load_scenario, parse_scenario
 
 from .conftest import flat_scenario
@@ -165,6 +165,87 @@ def test_curvature_of_a_spline_laid_on_a_circle():
     np.testing.assert_allclose(curvature[5:-5], 1 / radius, rtol=0.01)
     excess = terms(p, pos[0], d1[0], d2[0])["curvature"]
     assert excess == pytest.approx(np.sum(curvature - 0.01), rel=1e-9)
+
+
+def dense_curvature(ctrl, points=200_001):
+    """The curvature of the clamped cubic spline of ``ctrl`` at ``points`` even parameters."""
+    spline = BSpline(clamped_knots(len(ctrl), 3), ctrl, 3)
+    u = np.linspace(0, 1, points)
+    d1, d2 = spline(u, 1), spline(u, 2)
+    return np.linalg.norm(np.cross(d1, d2), axis=1) / np.linalg.norm(d1, axis=1) ** 3
+
+
+def test_a_turn_between_samples_breaks_the_curvature_limit():
+    # a V whose apex is three control points 0.3 apart: the spline turns on a radius of 0.35
+    # (limit 2) between the 4 samples, each of which reads a curvature within the limit
+    p = PathProblem(parse_scenario(flat_scenario(path={"control_points": 5, "samples": 4})))
+    x = np.array([[-2.5, 1.5, 1], [-0.3, 3, 1], [0, 3, 1], [0.3, 3, 1], [2.5, 1.5, 1]]).ravel()
+    ctrl = p.control_points(x[None])[0]
+    peak = dense_curvature(ctrl).max()
+    assert peak == pytest.approx(2.8315, abs=1e-4)
+    assert terms(p, *(a[0] for a in p.basis.evaluate(ctrl[None])))["curvature"] == 0
+    # the apex's two spans each peak at `peak`, read to 0.1 % (a breach's size more loosely)
+    found, at = p.span_peaks(ctrl)
+    np.testing.assert_allclose(found[1:3], peak, rtol=1e-3)
+    assert at[1] < 0.5 < at[2]
+    excess = dict(zip(TERMS, p.terms(x[None])[0], strict=True))["curvature"]
+    assert 2 * (peak / 1.5 - 0.5) <= excess <= 2 * (peak - 0.5) + 1e-9
+    assert p.evaluate(x[None])[1][0] == pytest.approx(excess)
+
+
+def test_span_peaks_are_the_highest_curvature_of_random_splines():
+    p = PathProblem(load_scenario())
+    for x in p.sample(20, np.random.default_rng(11)):
+        ctrl = p.control_points(x[None])[0]
+        found, at = p.span_peaks(ctrl)
+        dense = dense_curvature(ctrl)
+        assert found.max() >= dense.max() * (1 - 1e-3)
+        k = int(np.argmax(found))
+        u = np.linspace(0, 1, len(dense))
+        near = dense[np.abs(u - at[k]) < 1e-3]  # it is a curvature the spline has, where it says
+        assert found[k] <= near.max() * (1 + 1e-3)
+
+
+def dense_slope(ctrl, points=200_001):
+    """The climb or dive slope |dz| / |dxy| of the spline of ``ctrl`` at even parameters."""
+    d1 = BSpline(clamped_knots(len(ctrl), 3), ctrl, 3)(np.linspace(0, 1, points), 1)
+    return np.abs(d1[:, 2]) / np.hypot(d1[:, 0], d1[:, 1])
+
+
+def test_span_slopes_are_the_steepest_tangents_of_random_splines():
+    p = PathProblem(load_scenario())
+    for x in p.sample(20, np.random.default_rng(13)):
+        ctrl = p.control_points(x[None])[0]
+        found, at = p.span_peaks(ctrl, kind=SLOPE)
+        dense = dense_slope(ctrl)
+        assert found.max() >= dense.max() * (1 - 1e-3)
+        k = int(np.argmax(found))
+        near = dense[np.abs(np.linspace(0, 1, len(dense)) - at[k]) < 1e-3]
+        assert found[k] <= near.max() * (1 + 1e-3)
+
+
+def test_the_climb_term_is_zero_exactly_when_every_tangent_keeps_the_limit():
+    base = PathProblem(load_scenario())
+    for x in base.sample(12, np.random.default_rng(14)):
+        steepest = np.degrees(np.arctan(dense_slope(base.control_points(x[None])[0]).max()))
+        for limit, broken in ((steepest + 0.05, False), (steepest - 0.05, True)):
+            doc = load_scenario().model_dump(mode="json")
+            doc["uav"]["max_climb_deg"] = limit
+            p = PathProblem(parse_scenario(doc))
+            assert (p.terms(x[None])[0][TERMS.index("climb")] > 0) == broken, (limit, steepest)
+
+
+def test_the_curvature_term_is_zero_exactly_when_the_spline_keeps_the_limit():
+    base = PathProblem(load_scenario())
+    for x in base.sample(12, np.random.default_rng(12)):
+        ctrl = base.control_points(x[None])[0]
+        peak = dense_curvature(ctrl).max()
+        for limit, broken in ((peak * 1.01, False), (peak / 1.003, True)):
+            doc = load_scenario().model_dump(mode="json")
+            doc["uav"]["max_curvature"] = limit
+            p = PathProblem(parse_scenario(doc))
+            curvature = p.terms(x[None])[0][TERMS.index("curvature")]
+            assert (curvature > 0) == broken, (limit, peak)
 
 
 def test_population_at_once_equals_single_rows():

@@ -4,6 +4,8 @@ import math
 
 import numpy as np
 import pytest
+from scipy.interpolate import BSpline
+from uavplan.planner.path import clamped_knots
 from uavplan.planner.planning import make_plan
 from uavplan.planner.problem import CONSTRAINT_TERMS, TERMS, PathProblem
 from uavplan.planner.scenario import load_scenario, parse_scenario
@@ -69,13 +71,26 @@ def test_amounts_add_up_to_the_constraint_terms_on_random_paths():
             total = sum(v["amount"] for v in mine)
             assert total == pytest.approx(row[TERMS.index(name)], rel=1e-9, abs=1e-12), name
             seen |= {name} if mine else set()
+        ctrl = p.control_points(x[None])[0]
         for v in found:
             assert 0 <= v["i_start"] <= v["i_end"] < len(pos)
+            point = np.array([v["x"], v["y"], v["z"]])
+            # a leg's worst point is on the leg (in the stretch's box); a sample's, or a span's
+            # peak between two samples (curvature, climb), is on the curve within the stretch
             lo = pos[v["i_start"] : v["i_end"] + 1].min(0)
             hi = pos[v["i_start"] : v["i_end"] + 1].max(0)
-            assert np.all(lo - 1e-9 <= [v["x"], v["y"], v["z"]]) and np.all(
-                [v["x"], v["y"], v["z"]] <= hi + 1e-9
-            )
+            on_leg = np.all(lo - 1e-9 <= point) and np.all(point <= hi + 1e-9)
+            u = np.linspace(v["i_start"], v["i_end"], 20001) / (len(pos) - 1)
+            curve = BSpline(clamped_knots(p.n_free + 2, 3), ctrl, 3)(u)
+            step = np.linalg.norm(np.diff(curve, axis=0), axis=1).max()
+            step = max(step, 1e-9 * abs(point).max())  # a one-sample stretch
+            on_curve = np.linalg.norm(curve - point, axis=1).min() <= step
+            if v["constraint"] == "curvature":
+                assert on_curve
+            elif v["constraint"] == "climb":
+                assert on_leg or on_curve
+            else:
+                assert on_leg
     assert seen == set(CONSTRAINT_TERMS)
 
 

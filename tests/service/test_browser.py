@@ -388,20 +388,28 @@ def test_validation_overlays_the_flown_track_and_violations(page, tmp_path):
 @pytest.mark.browser
 @needs_chromium
 def test_a_plan_feasible_on_its_samples_whose_flown_spline_breaks_is_not_shown_good(page, tmp_path):
-    """The arch of tests/planner/test_flown.py under a 40 km turn limit: every sample keeps it,
-    the top bends 6.67 % tighter; the badge must not say plainly "feasible"."""
+    """The arch of tests/planner/test_flown.py: every sampled leg keeps out of the zone, the
+    top enters it by 2 km; the badge must not say plainly "feasible".  Under a 40 km turn
+    limit the top bends 6.67 % tighter than every sample says, which the model reads (each
+    span's highest curvature): that one is infeasible outright."""
     from tests.mission.test_waypoints import hand_laid_plan
-    from tests.planner.test_flown import ARCH_FREE, bezier_scenario
+    from tests.planner.test_flown import ARCH_FREE, arch, bezier_scenario
 
-    doc = bezier_scenario(zone=None)
-    doc["uav"]["max_curvature"] = 0.025
-    plan = hand_laid_plan(parse_scenario(doc), ARCH_FREE)
-    assert plan.feasible and plan.flown_check.curvature > 0.01
+    plan = arch()
+    assert plan.feasible and plan.flown_check.no_fly > 1
     load_file(page, tmp_path, "arch-plan.json", plan.model_dump(mode="json"))
     badge = wait(page, lambda d: "flown" in by_id(d, "feasible").text and by_id(d, "feasible"))
     assert badge.text == (
-        "feasible on its samples; the flown spline breaks the curvature limit between them"
+        "feasible on its samples; the flown spline breaks no_fly_zones[0] between them"
     )
+    assert "bad" in badge.get_attribute("class").split()
+    doc = bezier_scenario(zone=None)
+    doc["uav"]["max_curvature"] = 0.025
+    plan = hand_laid_plan(parse_scenario(doc), ARCH_FREE)
+    assert not plan.feasible and plan.flown_check.curvature > 0.01
+    load_file(page, tmp_path, "arch-turn.json", plan.model_dump(mode="json"))
+    badge = wait(page, lambda d: "infeasible" in by_id(d, "feasible").text and by_id(d, "feasible"))
+    assert badge.text.startswith("infeasible: λ = 0.00166")
     assert "bad" in badge.get_attribute("class").split()
 
 
