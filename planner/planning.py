@@ -74,6 +74,8 @@ def seeded_minimize(problem, algorithm, seed, max_fe, progress=None, init="route
     polish_fe = int(POLISH_SHARE * max_fe) if seeded else 0
     polish_fe = polish_fe if polish_fe > 1 else 0
     used = seeding.evaluations
+    # a blocked scenario keeps one FE for the straight line (_straight_if_blocked)
+    blocked = seeding.stage.blocked is not None and max_fe - used - polish_fe > 1
 
     def shifted(offset):
         return (lambda done, total: progress(done + offset, max_fe)) if progress else None
@@ -82,7 +84,7 @@ def seeded_minimize(problem, algorithm, seed, max_fe, progress=None, init="route
         problem,
         algorithm,
         seed=seed,
-        max_fe=max_fe - used - polish_fe,
+        max_fe=max_fe - used - polish_fe - blocked,
         progress=shifted(used),
         x0=seeding.x0,
         **options,
@@ -90,7 +92,33 @@ def seeded_minimize(problem, algorithm, seed, max_fe, progress=None, init="route
     _shift(result, used, seeding.runtime_s)
     if polish_fe:
         _polish(problem, result, seed, polish_fe, shifted(result.evaluations), seeding)
+    if blocked and not result.feasible:
+        _straight_if_blocked(problem, result, seeding)
     return result, seeding
+
+
+def _straight_if_blocked(problem, result, seeding) -> None:
+    """Where the stage found no way and the unseeded run found no feasible path either, the
+    result's path becomes the straight line from start to goal (free points evenly on it), for
+    one FE, and ``stage.blocked["unseeded_run"]`` keeps the run's own cost and violation.
+
+    The issue asks that such a plan say where it is blocked and never return a loop.  The
+    run's best infeasible path doubled back along the way on 7 of 10 seeds of a closed wall
+    (1000 FEs): the least violation, not a route.  The straight line crosses the walls where
+    they stand, and the plan's ``violations`` list them."""
+    k = problem.n_free
+    share = np.arange(1, k + 1)[:, None] / (k + 1)
+    line = (problem.start + share * (problem.goal - problem.start)).ravel()
+    t0 = time.perf_counter()
+    f, v = problem.evaluate(line[None])
+    seeding.stage.blocked = {
+        **seeding.stage.blocked,
+        "unseeded_run": {"cost": result.cost, "violation": result.violation},
+    }
+    result.x, result.cost, result.violation = line, float(f[0]), float(v[0])
+    result.evaluations += 1
+    result.runtime_s += time.perf_counter() - t0
+    result.history = np.vstack([result.history.reshape(-1, 3), [[result.evaluations, f[0], v[0]]]])
 
 
 def _shift(result, evaluations: int, runtime_s: float) -> None:

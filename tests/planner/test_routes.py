@@ -193,6 +193,11 @@ def test_no_way_through_is_one_line_and_in_the_document(tmp_path):
     assert doc["route_stage"]["corridors"] == []
     xs = np.array(doc["path"])[:, 0]
     assert np.all(np.diff(xs) >= -1e-9)  # a forward path, never a loop
+    # the straight line, through the wall where it stands; the unseeded run's own best kept
+    np.testing.assert_allclose(np.array(doc["path"])[:, 1:], [[30.0, 0.5]] * len(xs), atol=1e-9)
+    assert any(v["constraint"] == "no_fly" and abs(v["x"] - WALL_X) < 4 for v in doc["violations"])
+    assert doc["route_stage"]["blocked"]["unseeded_run"]["violation"] > 0
+    assert doc["evaluations"] == 1000
 
 
 @pytest.mark.parametrize("heading", [0, 135, 200, 290])
