@@ -176,6 +176,16 @@ class PathProblem:
         k, t = np.array(peaks, dtype=float).reshape(-1, 2).T
         return k, (np.arange(len(t)) + t) / max(len(t), 1)
 
+    def span_excess(self, ctrl: np.ndarray, kind: int) -> tuple[np.ndarray, np.ndarray]:
+        """What each knot span adds to the curvature (``kind`` CURVATURE) or the climb term
+        (SLOPE, in radians like the legs'), as the cost kernel reads it, and where (``u``)."""
+        peaks, at = self.span_peaks(ctrl, exact=False, kind=kind)
+        if kind == CURVATURE:
+            limit, excess = self._limits[1], peaks - self._limits[1]
+        else:
+            limit, excess = math.tan(self._limits[2]), np.arctan(peaks) - self._limits[2]
+        return np.where(peaks > limit, excess, 0.0), at
+
     def point_at(self, x: np.ndarray, u: float) -> np.ndarray:
         """The point of the decoded curve of ``x`` (D,) at the spline parameter ``u``."""
         ctrl = self.control_points(np.asarray(x, float)[None])[0]

@@ -16,8 +16,6 @@ leg), or the sample itself (curvature).
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from uavplan.planner.problem import CURVATURE, SLOPE, TERMS, PathProblem
 
@@ -32,14 +30,10 @@ def find_violations(problem: PathProblem, x: np.ndarray) -> list[dict]:
     x = np.asarray(x, float)[None]
     found = path_violations(problem, *(a[0] for a in problem.curve(x)))
     ctrl = problem.control_points(x)[0]
-    uav = problem.scenario.uav
     spans = []
-    for name, kind, limit, excess in (
-        ("curvature", CURVATURE, uav.max_curvature, lambda k: k - uav.max_curvature),
-        ("climb", SLOPE, math.tan(math.radians(uav.max_climb_deg)), _climb_excess(uav)),
-    ):
-        peaks, at = problem.span_peaks(ctrl, exact=False, kind=kind)
-        for k in np.flatnonzero(peaks > limit):
+    for name, kind in (("curvature", CURVATURE), ("climb", SLOPE)):
+        excess, at = problem.span_excess(ctrl, kind)
+        for k in np.flatnonzero(excess > 0):
             first = min(int(at[k] * (problem.basis.samples - 1)), problem.basis.samples - 2)
             point = problem.point_at(x[0], at[k])
             spans.append(
@@ -50,18 +44,13 @@ def find_violations(problem: PathProblem, x: np.ndarray) -> list[dict]:
                     "x": float(point[0]),
                     "y": float(point[1]),
                     "z": float(point[2]),
-                    "amount": float(excess(peaks[k])),
+                    "amount": float(excess[k]),
                 }
             )
     order = ("terrain", "curvature", "climb", "no_fly")
     merged = found + spans
     merged.sort(key=lambda v: (order.index(v["constraint"]), v["i_start"]))
     return merged
-
-
-def _climb_excess(uav):
-    """A span's steepest slope's excess over the climb limit, in radians like the legs'."""
-    return lambda slope: math.atan(slope) - math.radians(uav.max_climb_deg)
 
 
 def path_violations(problem: PathProblem, pos, d1, d2) -> list[dict]:
