@@ -144,14 +144,14 @@ def _shape_excess(problem: PathProblem, ctrl: np.ndarray, n: int):
     uav = problem.scenario.uav
     over = bend / uav.max_curvature - 1.0
     steep = angle - uav.max_climb_deg
-    if len(ctrl) == problem.n_free + 2:  # the model's own search: a cusp's spike can be
-        # narrower than the dense grid
-        peaks, at = problem.span_peaks(ctrl)
+    read = [(u, over, steep)]
+    if len(ctrl) == problem.n_free + 2:  # the model's search: a cusp's spike can be narrower
+        peaks, at = problem.span_peaks(ctrl)  # than the dense grid
         slopes, at_slope = problem.span_peaks(ctrl, kind=SLOPE)
-        k, j = int(np.argmax(peaks)), int(np.argmax(slopes))
-        u = np.append(u, [at[k], at_slope[j]])
-        over = np.append(over, [peaks[k] / uav.max_curvature - 1.0, -np.inf])
-        steep = np.append(steep, [-np.inf, np.degrees(np.arctan(slopes[j])) - uav.max_climb_deg])
+        none = np.full(len(at), -np.inf)
+        read.append((at, peaks / uav.max_curvature - 1.0, none))
+        read.append((at_slope, none, np.degrees(np.arctan(slopes)) - uav.max_climb_deg))
+    u, over, steep = (np.concatenate(parts) for parts in zip(*read, strict=True))
     out = []
     for excess in (over, steep):
         k = int(np.argmax(excess))
