@@ -27,6 +27,18 @@ sees every way around the obstacles at once.
   more than the price, and leaves the shipped plans as they were.  On the suite (10 seeds)
   soft costs of 0.5, 1 and 2 give the same worst scenario (2.05 %), and ``max-1`` at 0.47,
   0.53 and 0.56 %.
+- **Resolution.**  Where the circles are small the grid is finer: enough cells that the median
+  radius of the threats and zones spans ``cells_per_radius`` (2.5) of them, up to
+  ``max_cells`` (300).  Of the generated kinds only ``max`` (600 circles, median radius 0.8 %
+  of the longer side) gets more than 200, and it gets 300.  Chosen on the ``max`` scenarios of
+  the suite, the holdout and fresh sets 3500-3700 (seeds 1-5), where 300 cells gave mean gaps
+  of 0.49, 0.38, -0.03, 0.02 and -3.66 % against 0.58, 0.29, 0.32, 0.01 and 6.40 % at 200
+  (250 cells: 0.48, 2.43, 0.32, 0.01, -1.74 %), and checked on those of fresh sets 3800-4100,
+  drawn after: 1.62, 0.43, 0.48 and -3.29 % against 1.70, 0.61, 1.08 and -1.56 %.  In a maze
+  of 600 circles the grid at 200 cells closes gaps between circles that the best paths fly
+  through.  300 cells for every scenario put the suite's worst scenario from 3.63 to 2.36 %
+  but three fresh sets' from 1.53, 4.98 and 7.79 % to 2.72, 6.05 and 10.17 %, and the plan
+  time of the shipped scenario near 0.4 s.
 - **Edge cost.**  ``length * (1 + threat density)``: the density is the paper's per-leg threat
   cost ``w sqrt(R^2 - d^2)`` divided by the nominal leg length ``L / (samples - 1)`` (``L`` the
   start-goal distance), with ``d`` the distance from the threat centre to the nearest point of
@@ -135,6 +147,8 @@ PROBES = (0.25, 0.5, 0.75)  # where an edge's inner cells are checked
 @dataclass(frozen=True)
 class RouteOptions:
     cells: int = 200
+    max_cells: int = 300
+    cells_per_radius: float = 2.5
     corridors: int = 4
     grow: float = 0.003
     soft_grow: float = 0.004
@@ -204,7 +218,7 @@ def build_grid(scenario, options: RouteOptions = RouteOptions()) -> Grid:
     b = scenario.bounds
     width, height = b.x[1] - b.x[0], b.y[1] - b.y[0]
     side = max(width, height)
-    cell = side / options.cells
+    cell = side / grid_cells(scenario, side, options)
     nx, ny = max(1, math.ceil(width / cell)), max(1, math.ceil(height / cell))
     grid = Grid(b.x[0], b.y[0], cell, (ny, nx), None, None, None)
     jj, ii = np.mgrid[0:ny, 0:nx]
@@ -219,6 +233,17 @@ def build_grid(scenario, options: RouteOptions = RouteOptions()) -> Grid:
         soft = _no_fly_walls(scenario, xy, options.soft_grow * side) & ~grid.no_fly
         grid.density = grid.density + options.soft_cost * soft
     return grid
+
+
+def grid_cells(scenario, side: float, options: RouteOptions = RouteOptions()) -> int:
+    """Cells along the longer side: ``cells``, or more where the circles are small, so that the
+    median radius of the threats and zones spans ``cells_per_radius`` cells, up to
+    ``max_cells`` (see the module's docstring, **Resolution**)."""
+    radii = [c.radius for c in (*scenario.radars, *scenario.artillery, *scenario.no_fly_zones)]
+    if not radii:
+        return options.cells
+    wanted = math.ceil(options.cells_per_radius * side / float(np.median(radii)))
+    return max(options.cells, min(options.max_cells, wanted))
 
 
 def _no_fly_walls(scenario, xy: np.ndarray, grow: float) -> np.ndarray:

@@ -25,6 +25,7 @@ from uavplan.planner.routes import (
     corridor_population,
     find_corridors,
     fit_control_points,
+    grid_cells,
     pull_taut,
     route_seeds,
     seed_run,
@@ -100,6 +101,19 @@ def test_a_goal_ringed_by_zones_is_named_enclosed_at_the_goal():
     assert "enclose the goal at (90, 30) km" in blocked["message"]
     # a wall from edge to edge encloses neither end
     assert "enclose" not in find_corridors(walled()).blocked["message"]
+
+
+def test_small_circles_make_the_grid_finer_up_to_its_cap():
+    # 100 km long, 2.5 cells per median radius: 15 zones of 4 km want 63 cells (the floor,
+    # 200, stands); with 16 radars of 1 km the median radius is 1 km: 250 cells
+    assert grid_cells(walled(), 100.0) == 200
+    assert build_grid(walled()).cell == pytest.approx(0.5)
+    small = [(20.0 + 4 * k, 5.0, 1.0) for k in range(16)]
+    assert grid_cells(walled(radars=small), 100.0) == 250
+    tiny = [(20.0 + 4 * k, 5.0, 0.2) for k in range(16)]
+    assert grid_cells(walled(radars=tiny), 100.0) == 300
+    assert build_grid(walled(radars=tiny)).cell == pytest.approx(100 / 300)
+    assert grid_cells(walled(radars=tiny), 100.0, RouteOptions(max_cells=200)) == 200
 
 
 def test_terrain_above_the_ceiling_is_a_wall():
