@@ -37,8 +37,8 @@ sees every way around the obstacles at once.
   drawn after: 1.62, 0.43, 0.48 and -3.29 % against 1.70, 0.61, 1.08 and -1.56 %.  In a maze
   of 600 circles the grid at 200 cells closes gaps between circles that the best paths fly
   through.  300 cells for every scenario put the suite's worst scenario from 3.63 to 2.36 %
-  but three fresh sets' from 1.53, 4.98 and 7.79 % to 2.72, 6.05 and 10.17 %, and the plan
-  time of the shipped scenario near 0.4 s.
+  but the fresh ``boxed-3601``, ``boxed-3701`` and ``wall-3501`` from 1.53, 4.98 and 7.79 % to
+  2.72, 6.05 and 10.17 %, and the suite's median time per run from 0.34 to 0.40 s.
 - **Edge cost.**  ``length * (1 + threat density)``: the density is the paper's per-leg threat
   cost ``w sqrt(R^2 - d^2)`` divided by the nominal leg length ``L / (samples - 1)`` (``L`` the
   start-goal distance), with ``d`` the distance from the threat centre to the nearest point of
