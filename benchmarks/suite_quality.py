@@ -247,10 +247,13 @@ def _scenarios_in(folder: Path, best_file: Path) -> list[str]:
 
 
 def _options(text: str) -> dict:
-    """``a=1,b=0.5,c=1:2`` -> {"a": 1, "b": 0.5, "c": (1.0, 2.0)} (numbers, and tuples of
-    numbers joined by ``:``; 0/1 also serve as booleans)."""
+    """``a=1,b=0.5,c=1:2,d=1:`` -> {"a": 1, "b": 0.5, "c": (1.0, 2.0), "d": (1.0,)} (numbers,
+    and tuples of numbers joined or ended by ``:``; 0/1 also serve as booleans)."""
     pairs = [kv.split("=") for kv in text.split(",") if kv]
-    return {k: _number(v) if ":" not in v else tuple(map(float, v.split(":"))) for k, v in pairs}
+    return {
+        k: _number(v) if ":" not in v else tuple(float(p) for p in v.split(":") if p)
+        for k, v in pairs
+    }
 
 
 def _with_schedule(options: dict) -> dict:

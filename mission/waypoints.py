@@ -264,7 +264,9 @@ def spline_points_m(
 
 def _check_spline_matches_path(plan: PlanDocument, ctrl: np.ndarray, mpu: float) -> None:
     basis = SplineBasis.build(len(ctrl), len(plan.path))
-    off = np.linalg.norm(basis.values @ ctrl - np.asarray(plan.path), axis=1).max() * mpu
+    by_arc = plan.scenario.path.spacing == "arc"
+    samples = basis.evaluate(ctrl[None], by_arc)[0][0]
+    off = np.linalg.norm(samples - np.asarray(plan.path), axis=1).max() * mpu
     if not off <= PATH_MISMATCH_LIMIT_M:
         raise UserError(
             f"control_points: their clamped cubic B-spline misses path by up to {off:.1f} m; "

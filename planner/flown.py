@@ -67,7 +67,7 @@ def flown_check(problem: PathProblem, ctrl) -> dict:
     ctrl = np.asarray(ctrl, dtype=float)
     n = dense_count(problem, ctrl)
     dense = SplineBasis.build(len(ctrl), n).values @ ctrl
-    samples = problem.basis.values @ ctrl
+    samples = problem.samples_of(ctrl)
     no_fly, no_fly_at, zone = _no_fly_depth(problem.no_fly_circles, dense)
     terrain, terrain_at = _terrain_depth(problem, dense)
     curvature, curvature_at, climb, climb_at = _shape_excess(problem, ctrl, n)
@@ -82,9 +82,17 @@ def flown_check(problem: PathProblem, ctrl) -> dict:
         "climb": climb,
         "climb_at": climb_at,
         "exposure": problem.exposure(dense),
-        "max_deviation": max_deviation(dense[:, :2], samples[:, :2]),
+        "max_deviation": max_deviation(dense[:, :2], samples[:, :2], along=_share(problem, dense)),
         "samples": n,
     }
+
+
+def _share(problem: PathProblem, dense: np.ndarray) -> np.ndarray | None:
+    """Where the samples are even by arc length, each dense point's share of the length."""
+    if problem.scenario.path.spacing != "arc":
+        return None
+    arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(dense, axis=0), axis=1))])
+    return arc / arc[-1] if arc[-1] > 0 else np.linspace(0.0, 1.0, len(dense))
 
 
 def check_plan(plan) -> dict:
@@ -192,10 +200,14 @@ def _terrain_depth(problem: PathProblem, dense: np.ndarray):
     return float(depth[leg]), point.tolist()
 
 
-def max_deviation(curve: np.ndarray, polyline: np.ndarray, window: int = 3) -> float:
+def max_deviation(
+    curve: np.ndarray, polyline: np.ndarray, window: int = 3, along: np.ndarray | None = None
+) -> float:
     """Largest horizontal distance from the points ``curve`` (M, 2) to their own stretch of
-    the polyline (S, 2): both are uniform in the spline parameter, so each point is measured to
-    the segment whose parameter interval holds it and to ``window`` segments either side.
+    the polyline (S, 2), whose points are even in ``along`` (M,), the share of the way each
+    point of ``curve`` is at (by default its share of the parameter, both being uniform in it):
+    each point is measured to the segment whose share holds it and to ``window`` segments
+    either side.
 
     The distance to the whole polyline cost M x S pairs: 19 s of a 24 s plan with
     ``path.samples`` 5000.  It differs only where another stretch of the path comes nearer
@@ -204,7 +216,8 @@ def max_deviation(curve: np.ndarray, polyline: np.ndarray, window: int = 3) -> f
     segments = len(polyline) - 1
     if segments < 1:
         return 0.0
-    own = np.minimum((np.linspace(0.0, 1.0, len(curve)) * segments).astype(int), segments - 1)
+    along = np.linspace(0.0, 1.0, len(curve)) if along is None else along
+    own = np.minimum((along * segments).astype(int), segments - 1)
     k = np.clip(own[:, None] + np.arange(-window, window + 1), 0, segments - 1)  # (M, 2w + 1)
     a, s = polyline[:-1][k], np.diff(polyline, axis=0)[k]
     rel = curve[:, None] - a

@@ -17,8 +17,10 @@ variable k mixes coordinates of unrelated waypoints.
 Cost ``f = C_radar + C_artillery + C_length`` (equations 2-5) and violation
 ``lambda = G_terrain + G_curvature + G_climb + G_no_fly`` (equations 6-8 plus the no-fly
 intrusion).  The paper's index ``i`` runs over the *segments* of the path; ours are the
-``samples - 1`` legs between consecutive samples, and each sum below is over those legs, except
-curvature, which is a property of the curve at each sample:
+``samples - 1`` legs between consecutive samples, spread evenly along the curve by arc length
+(``path.spacing``, :mod:`planner.path`: so that every segment is as long as every other and a
+path cannot make a threat cheaper by racing through it on few long legs), and each sum below is
+over those legs, except curvature, which is a property of the curve at each sample:
 
 - radar/artillery: ``w * sqrt(R^2 - d^2)`` for each leg and each threat with ``d <= R``, ``d``
   the horizontal distance from the threat's centre to the nearest point of the leg (threats are
@@ -96,6 +98,7 @@ class PathProblem:
         self.terrain = scenario.terrain_map
         self._tiles = block_max(self.terrain.heights, TERRAIN_SHIFT)
         self._by_leg = scenario.path.threat_distance == "segment"
+        self._by_arc = scenario.path.spacing == "arc"
         self._radars = _circles(scenario.radars, weighted=True)
         self._artillery = _circles(scenario.artillery, weighted=True)
         self._no_fly = _circles(scenario.no_fly_zones, weighted=False)
@@ -132,8 +135,18 @@ class PathProblem:
         return self._product(self._ctrl_by_index(X))
 
     def _product(self, ctrl: np.ndarray) -> np.ndarray:
-        k, p, _ = ctrl.shape
-        return (self.basis.stacked @ ctrl.reshape(k, p * 3)).reshape(-1, p, 3)
+        return self.basis.decode(ctrl, self._by_arc)
+
+    def sample_parameters(self, ctrl: np.ndarray) -> np.ndarray:
+        """The spline parameters (samples,) at which the cost samples the spline of control
+        points ``ctrl`` (n_ctrl, 3), start and goal included."""
+        return self.basis.sample_parameters(ctrl, self._by_arc)
+
+    def samples_of(self, ctrl: np.ndarray) -> np.ndarray:
+        """The ``samples`` points (samples, 3) of the spline of control points ``ctrl``
+        (n_ctrl, 3), start and goal included, where the cost reads them."""
+        ctrl = np.ascontiguousarray(np.asarray(ctrl, dtype=float)[:, None, :])
+        return self._product(ctrl)[: self.basis.samples, 0]
 
     def curve(self, X: np.ndarray):
         """Positions, r' and r'' at the samples, each (P, samples, 3)."""
@@ -227,14 +240,14 @@ class PathProblem:
 
     def even_arc_terms(self, X: np.ndarray, dense: int = 4096) -> np.ndarray:
         """(P, 3) radar, artillery and length terms of each decoded curve read again with its
-        ``samples`` spaced evenly by arc length instead of evenly in the spline parameter.
+        ``samples`` spaced evenly by arc length, located on ``dense`` points per curve.
 
-        The paper's threat terms are sums over legs, and the legs are even in the parameter,
-        so a curve that races through a circle on far-apart control points and idles
-        elsewhere on bunched ones pays for few legs while flying the same ground inside.  This
-        reading does not depend on how the curve is parameterised, only on its shape, so two
-        paths can be compared on what they fly.  A report, never an objective: the optimizers
-        minimise the paper's cost.  ``dense`` points per curve locate the even spacing."""
+        With ``path.spacing: "arc"`` (the default) the cost reads the same samples, to the 1 %
+        of a leg its own spacing allows, and this reading checks it.  With ``"parameter"`` the
+        legs are even in the spline parameter, so a curve that races through a circle on
+        far-apart control points and idles elsewhere on bunched ones pays for few legs while
+        flying the same ground inside, and this reading compares two paths on what they
+        fly."""
         ctrl = self.control_points(X)
         u = np.linspace(0.0, 1.0, dense)
         degree = self.basis.degree

@@ -120,6 +120,7 @@ class PathSpec(_Model):
     control_points: Annotated[int, Field(ge=1, le=MAX_CONTROL_POINTS)] = 13
     samples: Annotated[int, Field(ge=4, le=MAX_SAMPLES)] = 100
     threat_distance: Literal["segment", "sample"] = "segment"
+    spacing: Literal["arc", "parameter"] = "arc"  # where the samples sit: planner.path
 
 
 class Scenario(_Model):

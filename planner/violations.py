@@ -31,10 +31,11 @@ def find_violations(problem: PathProblem, x: np.ndarray) -> list[dict]:
     found = path_violations(problem, *(a[0] for a in problem.curve(x)))
     ctrl = problem.control_points(x)[0]
     spans = []
+    params = problem.sample_parameters(ctrl)
     for name, kind in (("curvature", CURVATURE), ("climb", SLOPE)):
         excess, at = problem.span_excess(ctrl, kind)
         for k in np.flatnonzero(excess > 0):
-            first = min(int(at[k] * (problem.basis.samples - 1)), problem.basis.samples - 2)
+            first = int(np.clip(np.searchsorted(params, at[k], "right") - 1, 0, len(params) - 2))
             point = problem.point_at(x[0], at[k])
             spans.append(
                 {

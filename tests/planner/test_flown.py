@@ -39,7 +39,8 @@ def bezier_scenario(samples=4, zone=(50.0, 83.0, 10.0), block=None) -> dict:
     (0,0), (0,100), (100,100), (100,0) at z 0.5: x = 300u^2 - 200u^3, y = 300u(1-u), its top
     (50, 75) at u = 1/2.  With 4 samples (u = 0, 1/3, 2/3, 1) the middle leg runs at
     y = 200/3, so the arch strays 75 - 200/3 = 25/3 from it; the zone centred 8 above the top
-    with radius 10 is 16.3 from that leg, and the arch enters it by 10 - 8 = 2."""
+    with radius 10 is 16.3 from that leg, and the arch enters it by 10 - 8 = 2.  The samples are
+    even in the parameter (``path.spacing: "parameter"``), where these figures are worked out."""
     heights = np.zeros((120, 120))
     if block is not None:
         (i0, i1), (j0, j1), h = block
@@ -56,7 +57,7 @@ def bezier_scenario(samples=4, zone=(50.0, 83.0, 10.0), block=None) -> dict:
         "artillery": [],
         "no_fly_zones": zones,
         "uav": {"max_curvature": 1.0, "max_climb_deg": 30, "min_clearance": 0.03},
-        "path": {"control_points": 2, "samples": samples},
+        "path": {"control_points": 2, "samples": samples, "spacing": "parameter"},
     }
 
 
@@ -170,8 +171,15 @@ def test_a_flown_exposure_the_samples_miss_is_noted():
     assert "inside radar circles (the samples: 0 km)" in line
 
 
+def red_12(spacing: str) -> PathProblem:
+    doc = load_scenario(RED_12).model_dump()
+    doc["path"]["spacing"] = spacing
+    return PathProblem(parse_scenario(doc))
+
+
 def test_red_12s_flown_spline_enters_zone_0_nearly_a_kilometre():
-    problem = PathProblem(load_scenario(RED_12))
+    # the tester's figures, read with the samples even in the spline parameter
+    problem = red_12("parameter")
     ctrl = np.array(RED_12_CTRL)
     x = problem.canonical(ctrl[1:-1].ravel()[None])
     terms = dict(zip(TERMS, problem.terms(x)[0], strict=True))
@@ -187,6 +195,17 @@ def test_red_12s_flown_spline_enters_zone_0_nearly_a_kilometre():
     assert np.hypot(x - 150, y - 20) == pytest.approx(22 - check["no_fly"], abs=1e-9)
     assert check["max_deviation"] == pytest.approx(19.29, abs=0.01)
     assert check["terrain"] == 0
+
+
+def test_red_12s_eight_samples_even_along_the_curve_see_zone_0():
+    """The same spline with its 8 samples evenly spread along it (the default): its legs
+    come into the zone the flown spline enters, and stray less from the curve."""
+    problem = red_12("arc")
+    ctrl = np.array(RED_12_CTRL)
+    x = problem.canonical(ctrl[1:-1].ravel()[None])
+    terms = dict(zip(TERMS, problem.terms(x)[0], strict=True))
+    assert 0 < terms["no_fly"] <= flown_check(problem, ctrl)["no_fly"]
+    assert flown_check(problem, ctrl)["max_deviation"] < 19.29
 
 
 def test_the_shipped_paper_plan_passes_and_strays_little():

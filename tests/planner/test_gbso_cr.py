@@ -98,12 +98,13 @@ def test_reinjection_waits_then_puts_the_lost_best_in_place_of_the_worst():
 def test_a_seeded_run_gets_its_lost_seed_back_on_a_wall():
     # a generated wall (benchmarks/suite/generate.py --offset 800): wall-cutting children
     # replace every seed, and without its best path back the run regained feasibility 7 % above
-    # the best known (526.5) with a detour at the start.  Of seeds 1-3, seed 2 loses its seeds
-    # (seed 1 did before the model read each span's highest curvature)
+    # the best known with a detour at the start (526.5 then, with the samples even in the
+    # parameter; 534.7 with them even along the curve, seeded GBSO-CR at 200 000 FEs).  Of
+    # seeds 1-3, seeds 1 and 2 lose their seeds
     problem = PathProblem(Scenario.model_validate_json((FIXTURES / "wall-801.json").read_text()))
     reinjected = 0
     for seed in (1, 2, 3):
         result, _ = seeded_minimize(problem, "gbso-cr", seed=seed, max_fe=20000)
         reinjected += result.extra["reinjections"]
-        assert result.feasible and result.cost < 526.5 * 1.02
+        assert result.feasible and result.cost < 534.68 * 1.02
     assert reinjected >= 1

@@ -315,24 +315,78 @@ def test_tile_maxima_cover_every_cell_of_ragged_edges():
             assert top == h[8 * tj : 8 * tj + 8, 8 * ti : 8 * ti + 8].max()
 
 
-def test_even_arc_reading_depends_on_the_shape_not_the_parameterisation():
-    # start (-5, 0, 1) to goal (5, 0, 1), radar at (0, 0.3) of radius 1; at 11 samples evenly
-    # spaced the legs are [-5, -4] ... [4, 5]: only [-1, 0] and [0, 1] come within 1 (at 0.3),
-    # 2 sqrt(1 - 0.09); the next ones are 1.04 away
-    doc = flat_scenario(
-        radars=[{"x": 0, "y": 0.3, "radius": 1.0}], path={"control_points": 3, "samples": 11}
-    )
-    p = PathProblem(parse_scenario(doc))
+def racing_and_spread(spacing: str):
+    """Start (-5, 0, 1) to goal (5, 0, 1), radar at (0, 0.3) of radius 1; at 11 samples evenly
+    spaced the legs are [-5, -4] ... [4, 5]: only [-1, 0] and [0, 1] come within 1 (at 0.3),
+    2 sqrt(1 - 0.09); the next ones are 1.04 away.  Two straight paths: control points spread
+    evenly, and bunched by the start, so that the curve races through the circle."""
+    path = {"control_points": 3, "samples": 11, "spacing": spacing}
+    doc = flat_scenario(radars=[{"x": 0, "y": 0.3, "radius": 1.0}], path=path)
     spread = [-2.5, 0, 1, 0, 0, 1, 2.5, 0, 1]
-    bunched = [-4.9, 0, 1, -4.8, 0, 1, -4.7, 0, 1]  # races through the circle on few legs
-    X = np.array([spread, bunched], float)
+    bunched = [-4.9, 0, 1, -4.8, 0, 1, -4.7, 0, 1]
+    return PathProblem(parse_scenario(doc)), np.array([spread, bunched], float)
+
+
+def test_even_arc_reading_depends_on_the_shape_not_the_parameterisation():
+    p, X = racing_and_spread("parameter")
     even = p.even_arc_terms(X)
     assert even[:, 0] == pytest.approx([2 * math.sqrt(0.91)] * 2)
     assert even[:, 1] == pytest.approx([0, 0])
     assert even[:, 2] == pytest.approx([10, 10])
     paper = p.terms(X)
-    assert paper[1, 0] < 0.65 * paper[0, 0]  # the paper's sum over legs rewards the racing
+    assert paper[1, 0] < 0.65 * paper[0, 0]  # samples even in u: the racing pays less
     assert paper[:, 2] == pytest.approx([10, 10])
+
+
+def test_samples_even_by_arc_length_make_the_racing_path_pay_for_its_ground():
+    # the samples are even to ARC_RTOL (1 %) of a leg: a sample e off x = 0 moves the legs'
+    # nearest point to the radar by e, and the term by about e^2 / 2
+    p, X = racing_and_spread("arc")
+    pos, d1, _ = p.curve(X)
+    np.testing.assert_allclose(pos[:, :, 0], np.tile(np.linspace(-5, 5, 11), (2, 1)), atol=0.01)
+    assert (d1[:, :, 0] > 0).all()
+    terms = p.terms(X)
+    assert terms[:, 0] == pytest.approx([2 * math.sqrt(0.91)] * 2, abs=1e-4)
+    assert terms[:, 2] == pytest.approx([10, 10], rel=1e-12)
+    np.testing.assert_allclose(p.even_arc_terms(X), terms[:, :3], atol=1e-4)
+
+
+def test_samples_even_by_arc_length_lie_on_the_curve_with_its_derivatives():
+    """Random splines of the shipped scenario, loops and cusps included: the arc is read off
+    the chords of the curve at ``samples`` even parameters, and from the last of those before
+    it each sample's chord is the length still wanted, to 1 % of that table chord; every
+    sample is on the curve, with the spline's own derivatives there."""
+    p = PathProblem(load_scenario("paper-table3"))
+    assert p.scenario.path.spacing == "arc"
+    X = p.sample(8, np.random.default_rng(5))
+    pos, d1, d2 = p.curve(X)
+    n = p.basis.samples
+    grid = np.linspace(0, 1, n)
+    for k, x in enumerate(X):
+        ctrl = p.control_points(x[None])[0]
+        spline = BSpline(clamped_knots(len(ctrl), 3), ctrl, 3)
+        table = spline(grid)
+        arc = np.concatenate([[0], np.cumsum(np.linalg.norm(np.diff(table, axis=0), axis=1))])
+        want = arc[-1] * grid
+        before = np.clip(np.searchsorted(arc, want, side="left") - 1, 0, n - 2)
+        chord = np.linalg.norm(pos[k] - table[before], axis=1)
+        np.testing.assert_array_less(
+            np.abs(chord - (want - arc[before]))[1:-1], 0.01 * np.diff(arc)[before][1:-1] + 1e-9
+        )
+        for j in (1, 17, 50, 83, n - 2):
+            u = _parameter_of(spline, pos[k, j], (before[j] + 0.5) / (n - 1))
+            np.testing.assert_allclose(spline(u), pos[k, j], atol=1e-6)
+            np.testing.assert_allclose(spline(u, 1), d1[k, j], rtol=1e-6, atol=1e-6)
+            np.testing.assert_allclose(spline(u, 2), d2[k, j], rtol=1e-6, atol=1e-3)
+
+
+def _parameter_of(spline, point, guess):
+    """The parameter near ``guess`` at which ``spline`` passes ``point`` (Newton's method)."""
+    u = guess
+    for _ in range(50):
+        r, d = spline(u) - point, spline(u, 1)
+        u -= float(r @ d) / float(d @ d)
+    return u
 
 
 def test_even_arc_reading_of_a_population_matches_a_row_by_row_resampling():

@@ -80,7 +80,8 @@ def test_amounts_add_up_to_the_constraint_terms_on_random_paths():
             lo = pos[v["i_start"] : v["i_end"] + 1].min(0)
             hi = pos[v["i_start"] : v["i_end"] + 1].max(0)
             on_leg = np.all(lo - 1e-9 <= point) and np.all(point <= hi + 1e-9)
-            u = np.linspace(v["i_start"], v["i_end"], 20001) / (len(pos) - 1)
+            params = p.sample_parameters(ctrl)
+            u = np.linspace(params[v["i_start"]], params[v["i_end"]], 20001)
             curve = BSpline(clamped_knots(p.n_free + 2, 3), ctrl, 3)(u)
             step = np.linalg.norm(np.diff(curve, axis=0), axis=1).max()
             step = max(step, 1e-9 * abs(point).max())  # a one-sample stretch
