@@ -67,8 +67,12 @@ sees every way around the obstacles at once.
   off round the far end of the wall.  So the shortest path around every no-fly zone and threat
   circle (:mod:`planner.tangents`, exact among circles) joins the corridors when it is more
   than ``tangent_gain`` (5 %) shorter than the cheapest corridor's graph cost, turns in order
-  along the start-goal axis (its legs from the start and into the goal may run back) and
-  crosses no terrain wall (:func:`_add_tangent_corridor`, :func:`_forward_and_open`).  The
+  along the start-goal axis from its turn furthest back to its turn furthest on (the way
+  there from the start, and from there into the goal, may run back) and crosses no terrain
+  wall (:func:`_add_tangent_corridor`, :func:`_forward_and_open`).  It keeps inside the
+  scenario's bounds, as the control points must (unbounded, the way round ``boxed-1``'s start
+  went round a circle below the area's edge, and its fit, clipped to the bounds, cut through
+  the threats).  The
   grid's own overhead (its 16 directions and its walls) makes its cheapest corridor 0.7-4.2 %
   dearer than that path on
   19 of the 20 suite scenarios where it exists, so 5 % only admits a way the grid did not see:
@@ -592,7 +596,8 @@ def _add_tangent_corridor(stage: RouteStage, scenario, grid: Grid, ends, options
     neighbours = None if len(circles) <= options.tangent_circles else options.tangent_neighbours
     if neighbours == 0:
         return
-    line = tangent_path(start, goal, circles, TANGENT_INFLATE * grid.side, neighbours)
+    b = scenario.bounds
+    line = tangent_path(start, goal, circles, TANGENT_INFLATE * grid.side, neighbours, (b.x, b.y))
     if line is None:
         return
     length = float(np.hypot(*np.diff(line, axis=0).T).sum())
@@ -607,19 +612,26 @@ def _add_tangent_corridor(stage: RouteStage, scenario, grid: Grid, ends, options
 
 
 def _forward_and_open(line: np.ndarray, grid: Grid, axis: np.ndarray) -> bool:
-    """Whether ``line``'s turns come in order along ``axis`` (none more than a cell behind one
-    before it) and it crosses no terrain wall (read every quarter cell).
+    """Whether ``line``'s turns from the one furthest back along ``axis`` to the one furthest
+    on come in order along it (none more than a cell behind one before it) and it crosses no
+    terrain wall (read every quarter cell).
 
-    The genotype orders its free points along the axis, not the fixed ends, so the legs from the
-    start and into the goal may run back: on a generated ``dir-S-3401`` the threat-free way (704
-    long, against 1055 for the grid's cheapest corridor, which cuts through the threats) climbs
-    over an artillery circle whose top lies 5.6 km behind the start, and the best path known
-    flies it.  The order is read against the furthest turn so far, not step by step: round a
-    boxed start the path runs back 75-87 km, its first leg 55 km and then an arc in steps of
-    under a cell, which a step-by-step reading passes."""
+    The genotype orders its free points along the axis, not the fixed ends, so the way from the
+    start to the turn furthest back, and from the turn furthest on into the goal, may run back:
+    on a generated ``dir-S-3401`` the threat-free way (704 long, against 1055 for the grid's
+    cheapest corridor, which cuts through the threats) climbs over an artillery circle whose
+    top lies 5.6 km behind the start, and the best path known flies it.  Round a boxed start
+    the way runs back 75-87 km, in an arc, before it turns forward: while the samples were
+    even in the spline parameter such a U-turn lost every race to a corridor through the
+    threats, which a few long legs crossed cheaply, and an earlier rule (no turn behind the
+    furthest so far) kept it out.  With the samples even along the curve the U-turn is the
+    best way known on the suite's ``boxed-1`` (996.4 against 1066 through the artillery)."""
     along = line[1:-1] @ axis
-    if (np.maximum.accumulate(along) - along > grid.cell).any():
-        return False
+    if len(along):
+        back, on = int(np.argmin(along)), int(np.argmax(along))
+        middle = along[back : on + 1]
+        if back > on or (np.maximum.accumulate(middle) - middle > grid.cell).any():
+            return False
     steps = np.hypot(*np.diff(line, axis=0).T)
     s = np.r_[0.0, np.cumsum(steps)]
     at = np.arange(0.0, s[-1], grid.cell / 4)
@@ -896,11 +908,13 @@ def _warped_targets(line, threats, warp, uu) -> np.ndarray:
     """Points of ``line`` at the spline parameters ``uu``: by arc length, except that where the
     line is inside a threat circle a unit of parameter covers ``warp`` times the ground.
 
-    The paper's threat cost is a sum over the legs between the spline's samples, and the samples
-    are evenly spread in the parameter, so a path that crosses a circle in fewer, longer legs
-    pays less for the same ground.  GBSO-CR finds that in time (on ``dir-NE-1`` it takes a
-    corridor's radar cost from 300 to 88), but a seed fitted by plain arc length does not show
-    it, and the corridor is judged by its seed."""
+    With the samples even in the spline parameter (``path.spacing: "parameter"``) a path that
+    crosses a circle in fewer, longer legs pays less for the same ground.  GBSO-CR finds that
+    in time (on ``dir-NE-1`` it took a corridor's radar cost from 300 to 88), but a seed fitted
+    by plain arc length does not show it, and the corridor is judged by its seed.  With the
+    samples even along the curve (the default) a warp no longer changes what the seed pays
+    for its ground, only where its control points sit along it: the population gets the same
+    corridor with its control points spread three ways."""
     seg = np.hypot(*np.diff(line, axis=0).T)
     arc = np.concatenate([[0.0], np.cumsum(seg)])
     dense = np.union1d(arc, np.linspace(0.0, arc[-1], 2000))

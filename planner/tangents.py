@@ -42,14 +42,18 @@ ARC_STEP = np.radians(5.0)  # the returned polyline's turn at each corner along 
 
 
 def tangent_path(
-    start, goal, circles, inflate: float, neighbours: int | None = None
+    start, goal, circles, inflate: float, neighbours: int | None = None, bounds=None
 ) -> np.ndarray | None:
     """The shortest polyline (m, 2) from ``start`` to ``goal`` that enters none of
     ``circles`` (n, 3: x, y, radius), its arcs on the circles grown by ``inflate``; None when
     every way is closed.  Circles that hold the start or the goal must be left out by the
     caller (no path avoids them).  ``neighbours``: tangents between each circle and only its
     that many nearest (see the module docstring); None for every pair, the exact path.  With
-    few neighbours the graph can miss every way that exists, and the answer is then None too."""
+    few neighbours the graph can miss every way that exists, and the answer is then None too.
+    ``bounds`` ((x0, x1), (y0, y1)), if given: the path keeps inside them (a tangent point
+    outside is no node, an arc read outside them no edge; a segment between two points inside
+    stays inside), as the planner's control points must: round a boxed start the way round a
+    circle that overhangs the edge of the area is no way at all."""
     c = np.asarray(circles, dtype=float).reshape(-1, 3)
     centre, r = np.ascontiguousarray(c[:, :2]), np.ascontiguousarray(c[:, 2])
     grown = r + inflate
@@ -58,10 +62,12 @@ def tangent_path(
     points, owner, seg_a, seg_b = _tangents(ends, centre, grown, _pairs(apart, grown, neighbours))
     near = _near(apart, r, grown)
     inside = _inside_kernel(points, owner, centre, r, *near)
+    if bounds is not None:
+        inside |= ~_in_bounds(points[:, 0], points[:, 1], bounds)
     ok = ~(inside[seg_a] | inside[seg_b])
     ok[ok] = _segments_clear(points[seg_a[ok]], points[seg_b[ok]], centre, r)
     seg_a, seg_b = seg_a[ok], seg_b[ok]
-    arc_a, arc_b, arc_from, arc_span = _arcs(points, owner, inside, centre, r, grown, near)
+    arc_a, arc_b, arc_from, arc_span = _arcs(points, owner, inside, centre, r, grown, near, bounds)
     seg_w = np.hypot(*(points[seg_b] - points[seg_a]).T)
     arc_w = grown[owner[arc_a]] * arc_span
     src = np.concatenate([seg_a, seg_b, arc_a, arc_b])
@@ -157,10 +163,11 @@ def _tangents(ends, centre, grown, pairs):
     return np.vstack(pts), np.concatenate(owner), np.concatenate(seg_a), np.concatenate(seg_b)
 
 
-def _arcs(points, owner, inside, centre, r, grown, near):
+def _arcs(points, owner, inside, centre, r, grown, near, bounds=None):
     """The arcs between neighbouring live tangent points of each circle, counter-clockwise:
     (from node, to node, start angle, span), those that enter no other circle (``near``, from
-    :func:`_near`, the circles to test each circle's arcs against)."""
+    :func:`_near`, the circles to test each circle's arcs against) and, read at the same
+    points, leave no ``bounds``."""
     live = np.flatnonzero((owner >= 0) & ~inside)
     own = owner[live]
     angle = np.arctan2(points[live, 1] - centre[own, 1], points[live, 0] - centre[own, 0])
@@ -175,7 +182,17 @@ def _arcs(points, owner, inside, centre, r, grown, near):
     keep = nxt != m
     fractions = np.linspace(0.0, 1.0, ARC_READS)
     keep &= ~_arcs_enter(own, angle, span, fractions, centre, r, grown, *near)
+    if bounds is not None:
+        theta = angle[:, None] + span[:, None] * fractions
+        x = centre[own, 0, None] + grown[own, None] * np.cos(theta)
+        y = centre[own, 1, None] + grown[own, None] * np.sin(theta)
+        keep &= _in_bounds(x, y, bounds).all(axis=1)
     return live[keep], live[nxt[keep]], angle[keep], span[keep]
+
+
+def _in_bounds(x, y, bounds) -> np.ndarray:
+    (x0, x1), (y0, y1) = bounds
+    return (x0 <= x) & (x <= x1) & (y0 <= y) & (y <= y1)
 
 
 def _arc_points(centre, radius, pa, pb, arc_a, arc_b, arc_from, arc_span, a, b):

@@ -36,7 +36,7 @@ WALL_X = 50.0
 FIXTURES = Path(__file__).parent / "fixtures"
 
 
-def walled(gaps=(), radars=(), plug=()):
+def walled(gaps=(), radars=(), plug=(), spacing="arc"):
     """100 x 60 km, flat, start (10, 30), goal (90, 30); a wall of no-fly zones across x = 50,
     zones of radius 4 every 5 km, two left out around each y in ``gaps`` (which must lie half
     way between two zones, 1.5 + 5k): a gap 7 km wide between zone edges; ``plug``: extra zones."""
@@ -55,7 +55,7 @@ def walled(gaps=(), radars=(), plug=()):
             "radars": [{"x": x, "y": y, "radius": r} for x, y, r in radars],
             "no_fly_zones": zones,
             "uav": {"max_curvature": 0.5, "max_climb_deg": 30, "min_clearance": 0.05},
-            "path": {"control_points": 8, "samples": 100},
+            "path": {"control_points": 8, "samples": 100, "spacing": spacing},
         }
     )
 
@@ -345,16 +345,28 @@ def test_a_warp_spreads_the_targets_inside_a_threat_by_its_factor():
     np.testing.assert_allclose(step[inside].mean() / step[outside].mean(), 2.0, rtol=1e-3)
 
 
-def test_a_warped_seed_crosses_a_threat_in_fewer_legs_and_pays_less():
+def warped_radar_cost_per_km(spacing: str) -> list[float]:
+    """The radar cost per km flown inside the radar of the plain and the warped (3) fit."""
     # the only gap in the wall is defended, so the corridor must cross the radar
-    scenario = walled(gaps=[31.5], radars=[(WALL_X, 31.5, 7.0)])
+    scenario = walled(gaps=[31.5], radars=[(WALL_X, 31.5, 7.0)], spacing=spacing)
     problem = PathProblem(scenario)
     line = find_corridors(scenario).corridors[0]
     radar = TERMS.index("radar")
-    costs = [
-        problem.terms(fit_control_points(problem, line, warp=w)[None])[0][radar] for w in (1, 3)
-    ]
-    assert costs[1] < 0.8 * costs[0], costs
+    fits = [fit_control_points(problem, line, warp=w)[None] for w in (1, 3)]
+    inside = [problem.exposure(problem.curve(x)[0][0])["radar"] for x in fits]
+    return [problem.terms(x)[0][radar] / km for x, km in zip(fits, inside, strict=True)]
+
+
+def test_a_warped_seed_crosses_a_threat_in_fewer_legs_and_pays_less_when_legs_are_even_in_u():
+    plain, warped = warped_radar_cost_per_km("parameter")
+    assert warped < 0.8 * plain
+
+
+def test_a_warped_seed_pays_for_its_ground_when_samples_are_even_along_the_curve():
+    # the two fits cross the radar 11.9 and 11.4 km, and not at the same distances from its
+    # centre, so the cost per km differs a little
+    plain, warped = warped_radar_cost_per_km("arc")
+    assert warped == pytest.approx(plain, rel=0.1)
 
 
 def test_the_corridor_population_holds_every_warp_cheapest_first_and_follows_the_seed():
@@ -435,9 +447,12 @@ def test_warped_seeds_in_decoding_order_do_not_cut_zones():
 
 def test_a_threat_free_gap_narrower_than_the_grid_is_found_by_the_tangent_corridor(monkeypatch):
     # a generated scenario (benchmarks/suite/generate.py --offset 1500): the best path known
-    # (578.1, GBSO at 200 000 FEs) flies threat-free between a no-fly zone and two threat
-    # circles through a gap of 1.3 km; the grid's walls and 5 km cells close it, and every run
-    # from the grid's corridors ended round the far end of the wall, 10.5 % off
+    # (573.3, GBSO at 200 000 FEs) flies threat-free between a no-fly zone and two threat
+    # circles through a gap of 1.3 km; the grid's walls and 5 km cells close it, and a run
+    # from the grid's corridors ends round the far end of the wall, 11.5 % off.  (With the
+    # samples even in the parameter the best known was 578.1 and the runs' mean within 1 % of
+    # it; with them even along the curve seeds 1-5 end 1.0-3.1 % above 573.3.)
+    best = 573.29
     scenario = Scenario.model_validate_json((FIXTURES / "defended-1502.json").read_text())
     problem = PathProblem(scenario)
     stage = find_corridors(scenario)
@@ -453,13 +468,16 @@ def test_a_threat_free_gap_narrower_than_the_grid_is_found_by_the_tangent_corrid
     for seed in (1, 2, 3):
         result, seeding = seeded_minimize(problem, "gbso-cr", seed=seed, max_fe=20000)
         assert seeding.chosen == stage.tangent
-        assert result.feasible and result.cost < 578.15 * 1.02
-        assert problem.terms(result.x[None])[0, :2].sum() == 0.0  # threat-free
+        assert result.feasible and result.cost < best * 1.02
+        # through the gap, grazing the circles beside it at most (seed 3 flies 3.4 km inside
+        # a radar to save 6 km; it was threat-free with the samples even in the parameter)
+        inside = problem.exposure(problem.curve(result.x[None])[0][0])
+        assert inside["radar"] + inside["artillery"] < 5.0
         costs.append(result.cost)
-    assert np.mean(costs) < 578.15 * 1.01
+    assert np.mean(costs) < best * 1.015
     grid_only = replace(planning.ROUTE_OPTIONS, tangent_circles=0)
     monkeypatch.setattr(planning, "ROUTE_OPTIONS", grid_only)
-    assert seeded_minimize(problem, "gbso-cr", seed=1, max_fe=20000)[0].cost > 578.15 * 1.05
+    assert seeded_minimize(problem, "gbso-cr", seed=1, max_fe=20000)[0].cost > best * 1.05
 
 
 def test_a_tangent_corridor_that_leaves_the_start_backwards_joins():
@@ -481,11 +499,30 @@ def test_a_tangent_corridor_that_leaves_the_start_backwards_joins():
         assert result.feasible and result.cost < 704.12 * 1.005
 
 
-def test_a_tangent_path_that_turns_back_round_a_boxed_start_stays_out():
-    # its first leg runs 55 km back and an arc of steps shorter than a cell takes it 81 km
-    # behind the start: the genotype's order along the axis cannot hold that path
+def test_a_boxed_start_whose_ways_round_leave_the_bounds_has_no_tangent_corridor():
+    # boxed-2's threat-free way (1100 long) turns back round the box beyond the area's edge,
+    # where no control point can go
     suite = Path(__file__).parents[2] / "benchmarks" / "suite" / "scenarios"
     assert find_corridors(load_scenario(suite / "boxed-2.json")).tangent is None
+
+
+def test_the_u_turn_round_a_boxed_start_joins_and_wins():
+    # boxed-1: artillery below and west of the start, a radar east of it; the threat-free way
+    # runs back round the western artillery circle, 996.4 long for the best path known (SHADE,
+    # 200 000 FEs), where the grid's corridors cut the circles (1066 refined)
+    suite = Path(__file__).parents[2] / "benchmarks" / "suite" / "scenarios"
+    scenario = load_scenario(suite / "boxed-1.json")
+    stage = find_corridors(scenario)
+    assert stage.tangent == len(stage.corridors) - 1
+    line = stage.corridors[stage.tangent]
+    axis = (line[-1] - line[0]) / np.linalg.norm(line[-1] - line[0])
+    along = (line - line[0]) @ axis
+    assert along.min() < -50.0 and np.all(np.diff(along[np.argmin(along) :]) > -1e-6)
+    b = scenario.bounds
+    assert b.x[0] <= line[:, 0].min() and b.y[0] <= line[:, 1].min()
+    result, seeding = seeded_minimize(PathProblem(scenario), "gbso-cr", seed=1, max_fe=20000)
+    assert seeding.chosen == stage.tangent
+    assert result.feasible and result.cost < 996.4 * 1.005
 
 
 def test_a_sided_push_moves_a_point_out_on_its_target_side():

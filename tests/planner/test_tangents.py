@@ -79,3 +79,18 @@ def test_nearest_neighbours_keep_out_and_are_no_shorter_than_every_pair(seed):
     np.testing.assert_allclose(few[[0, -1]], [start, goal])
     assert length(few) >= length(exact) - 1e-9
     np.testing.assert_array_equal(every, exact)
+
+
+def test_the_way_round_a_circle_that_overhangs_the_bounds_goes_the_other_side():
+    # a circle of 5 on the line, its centre 1 above the lower edge y = 0: unbounded, the way
+    # below is the shorter (the centre is above the line); inside the bounds only the way
+    # above is left, and it keeps in them
+    circle = [[0.0, 1.5, 5.0]]
+    free = tangent_path([-10.0, 0.5], [10.0, 0.5], circle, inflate=0.0)
+    assert free[:, 1].min() < -3.0
+    bounds = ((-20.0, 20.0), (0.0, 20.0))
+    line = tangent_path([-10.0, 0.5], [10.0, 0.5], circle, inflate=0.0, bounds=bounds)
+    assert line[:, 1].min() >= 0.0 and line[:, 1].max() > 6.0
+    assert length(line) > length(free) and clearance(line, np.array(circle)) > -1e-6
+    # bounds that leave no way round: none
+    assert tangent_path([-10.0, 0.5], [10.0, 0.5], circle, 0.0, bounds=((-20, 20), (0, 5))) is None
