@@ -57,8 +57,9 @@ def dense_count(problem: PathProblem, ctrl: np.ndarray) -> int:
     knots = clamped_knots(n_ctrl, degree)
     span = knots[degree + 1 : n_ctrl + degree] - knots[1:n_ctrl]
     speed = degree * np.linalg.norm(np.diff(ctrl, axis=0), axis=1) / span
-    legs = math.ceil(float(speed.max(initial=0.0)) / problem.terrain.cell)
-    return int(min(max(DENSE_FACTOR * problem.basis.samples, legs + 1), MAX_DENSE))
+    legs = float(speed.max(initial=0.0)) / problem.terrain.cell
+    wanted = math.ceil(legs) + 1 if math.isfinite(legs) else MAX_DENSE  # a point at 1e300
+    return int(min(max(DENSE_FACTOR * problem.basis.samples, wanted), MAX_DENSE))
 
 
 def flown_check(problem: PathProblem, ctrl) -> dict:

@@ -141,7 +141,10 @@ def even_arc(poly, table, out, params):
 
 @numba.njit(cache=True, inline="always")
 def _span_at(u, spans):
-    """The first row of the knot span holding ``u`` in ``poly`` and ``u``'s place on it."""
+    """The first row of the knot span holding ``u`` in ``poly`` and ``u``'s place on it (a
+    ``u`` that is NaN, from a curve too long for floats, reads the first span)."""
+    if not u >= 0.0:
+        u = 0.0
     span = min(int(u * spans), spans - 1)
     return 4 * span, u * spans - span
 

@@ -131,6 +131,17 @@ class PlanDocument(BaseModel):
     flown_check: FlownCheck | None = None  # None in documents written before it existed
 
     @model_validator(mode="after")
+    def _samples_of_old_documents(self) -> PlanDocument:
+        """A document written before ``path.spacing`` existed sampled its path evenly in the
+        spline parameter: its scenario is read so, so that its path is read where it was
+        made (every document since writes the spacing)."""
+        path = self.scenario.path
+        if "spacing" not in path.model_fields_set:
+            old = path.model_copy(update={"spacing": "parameter"})
+            self.scenario = self.scenario.model_copy(update={"path": old})
+        return self
+
+    @model_validator(mode="after")
     def _path_matches(self) -> PlanDocument:
         if len(self.path) != self.scenario.path.samples:
             raise ValueError(

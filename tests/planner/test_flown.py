@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 from uavplan.mission.mavlink import export_with_mission
 from uavplan.mission.waypoints import ExportRefused
+from uavplan.planner.errors import UserError
 from uavplan.planner.flown import breaches, flown_check, max_deviation
 from uavplan.planner.path import SplineBasis
 from uavplan.planner.plandoc import flown_feasible, parse_plan, summary
@@ -284,3 +285,20 @@ def test_deviation_to_the_own_stretch_is_the_deviation_to_the_whole_polyline(see
     t = np.clip((rel * s).sum(-1) / (s * s).sum(-1), 0, 1)
     brute = np.sqrt(((rel - t[..., None] * s) ** 2).sum(-1).min(1).max())
     assert max_deviation(curve, polyline) == pytest.approx(brute, rel=1e-12)
+
+
+def test_a_document_from_before_the_spacing_reads_its_path_in_the_parameter():
+    """Plans written before ``path.spacing`` sampled evenly in the spline parameter: parsed,
+    their scenario says so, and the exporter's check that the spline passes through the path
+    holds; a new document says where its own samples are."""
+    doc = paper_plan().model_dump(mode="json")
+    assert doc["scenario"]["path"]["spacing"] == "arc"
+    old = {**doc, "scenario": {**doc["scenario"], "path": dict(doc["scenario"]["path"])}}
+    del old["scenario"]["path"]["spacing"]
+    ctrl = np.array(doc["control_points"])
+    old["path"] = SplineBasis.build(len(ctrl), len(doc["path"])).evaluate(ctrl[None])[0][0].tolist()
+    assert parse_plan(old).scenario.path.spacing == "parameter"
+    assert parse_plan(doc).scenario.path.spacing == "arc"
+    export_with_mission(parse_plan(old), ORIGIN, "wpl")
+    with pytest.raises(UserError, match="misses path"):
+        export_with_mission(parse_plan({**old, "path": doc["path"]}), ORIGIN, "wpl")
