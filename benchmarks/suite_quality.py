@@ -276,7 +276,12 @@ def main(argv=None) -> int:
     ap.add_argument("--max-fe", type=int, default=20000)
     ap.add_argument("--seeds", type=int, default=5)
     ap.add_argument("--copies", type=int, default=None, help="default: planning.SEED_COPIES")
-    ap.add_argument("--cells", type=int, default=None, help="default: planning.ROUTE_OPTIONS")
+    ap.add_argument(
+        "--cells",
+        type=int,
+        default=None,
+        help="the grid's floor, which the resolution rule may raise (planning.ROUTE_OPTIONS)",
+    )
     ap.add_argument("--race-tie", type=float, default=None, help="default: planning.RACE_TIE")
     ap.add_argument("--race-fe", type=int, default=None, help="default: planning.RACE_FE")
     ap.add_argument("--polish", type=float, default=None, help="default: planning.POLISH_SHARE")
