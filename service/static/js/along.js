@@ -21,14 +21,31 @@ export function terrainAlong(path, lookup, total) {
   return out;
 }
 
-function projectOnSegment(path, dist, j, x, y) {
+/** The point of segment j of ``path`` nearest (x, y): [its distance, x, y, share t, length]. */
+function nearestOnSegment(path, j, x, y) {
   const [xa, ya] = path[j];
   const [xb, yb] = path[j + 1];
   const sx = xb - xa;
   const sy = yb - ya;
   const len2 = sx * sx + sy * sy;
   const t = len2 > 0 ? Math.min(1, Math.max(0, ((x - xa) * sx + (y - ya) * sy) / len2)) : 0;
-  return [Math.hypot(xa + t * sx - x, ya + t * sy - y), dist[j] + t * Math.sqrt(len2)];
+  const [px, py] = [xa + t * sx, ya + t * sy];
+  return [Math.hypot(px - x, py - y), px, py, t, Math.sqrt(len2)];
+}
+
+function projectOnSegment(path, dist, j, x, y) {
+  const [d, , , t, len] = nearestOnSegment(path, j, x, y);
+  return [d, dist[j] + t * len];
+}
+
+/** The point of the polyline ``path`` nearest (x, y) (its first point if it has one only). */
+export function nearestOnPolyline(path, x, y) {
+  let best = [Infinity, ...path[0]];
+  for (let j = 0; j + 1 < path.length; j++) {
+    const hit = nearestOnSegment(path, j, x, y);
+    if (hit[0] < best[0]) best = hit;
+  }
+  return [best[1], best[2]];
 }
 
 /** Each flown (x, y) as a distance along the planned path: the nearest point of the path,

@@ -1,6 +1,7 @@
 // The map's layers, each drawn through a frame ``f`` (scenario -> pixel: f.X, f.Y, f.scale):
 // terrain, threats, the plan with where it breaks, the flown track, the origin, start and goal.
 
+import { nearestOnPolyline } from "./along.js";
 import { flightSpans, flightTitle, planTitle } from "./violations.js";
 import { contourSegments, sampleTerrain, terrainImage } from "./terrain.js";
 import { COLOURS, el, fmt, marker, niceTicks, pointsAttr } from "./util.js";
@@ -130,7 +131,7 @@ export function drawPlan(plot, f, plan) {
     );
     // on the drawn stretch: a turn's peak lies on the curve, which can bow a pixel or two
     // off the chords between its samples
-    const [mx, my] = nearestOn(stretch, f.X(v.x), f.Y(v.y));
+    const [mx, my] = nearestOnPolyline(stretch, f.X(v.x), f.Y(v.y));
     marker(
       plot,
       mx,
@@ -141,23 +142,6 @@ export function drawPlan(plot, f, plan) {
       planTitle(v, k, plan),
     );
   });
-}
-
-/** The point of the polyline ``pts`` nearest (x, y). */
-function nearestOn(pts, x, y) {
-  let best = pts[0];
-  let bestD = Infinity;
-  for (let j = 0; j + 1 < pts.length; j++) {
-    const [xa, ya] = pts[j];
-    const [xb, yb] = pts[j + 1];
-    const sx = xb - xa;
-    const sy = yb - ya;
-    const len2 = sx * sx + sy * sy;
-    const t = len2 > 0 ? Math.min(1, Math.max(0, ((x - xa) * sx + (y - ya) * sy) / len2)) : 0;
-    const d = Math.hypot(xa + t * sx - x, ya + t * sy - y);
-    if (d < bestD) [best, bestD] = [[xa + t * sx, ya + t * sy], d];
-  }
-  return best;
 }
 
 /** The flown track over the map, its violations thickened and numbered F1, F2, ... */
