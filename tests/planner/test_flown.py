@@ -304,6 +304,7 @@ def test_a_document_from_before_the_spacing_reads_its_path_in_the_parameter():
         export_with_mission(parse_plan({**old, "path": doc["path"]}), ORIGIN, "wpl")
 
 
+@pytest.mark.filterwarnings("ignore:overflow:RuntimeWarning", "ignore:invalid:RuntimeWarning")
 def test_a_control_point_beyond_floats_is_an_inconsistent_plan_not_a_crash():
     doc = paper_plan().model_dump(mode="json")
     doc["control_points"][3][0] = 1e300

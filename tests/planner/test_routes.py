@@ -425,13 +425,16 @@ def test_a_corridor_that_leaves_the_start_backwards_keeps_its_fit():
     # a generated scenario (benchmarks/suite/generate.py --offset 900): the cheapest route runs
     # round two artillery circles and leaves the start sideways and back along the axis.  The
     # fit's points decoded in another order cut 783 m into a circle (artillery cost 22 051), the
-    # corridor lost the choice, and runs ended 11-126 % above the best known (17 584)
+    # corridor lost the choice, and runs ended 11-126 % above the best known (17 584 with the
+    # samples even in the parameter, 17 553 with them even along the curve).  The tangent
+    # corridor, which may now run back from the start, takes the same way round (seed 18 511
+    # against the grid corridor's 21 678) and wins
     problem = PathProblem(Scenario.model_validate_json((FIXTURES / "metres-902.json").read_text()))
     stage = route_seeds(problem)
     assert problem.terms(stage.variants[0])[:, 1].min() < 5000  # artillery
     result, seeding = seeded_minimize(problem, "gbso-cr", seed=1, max_fe=20000)
-    assert seeding.chosen == 0
-    assert result.feasible and result.cost < 17584.4 * 1.01
+    assert seeding.chosen in (0, stage.tangent)
+    assert result.feasible and result.cost < 17553.2 * 1.01
 
 
 def test_warped_seeds_in_decoding_order_do_not_cut_zones():
