@@ -35,7 +35,9 @@ def main() -> int:
     names = args.algorithms.split(",")
     seeds = range(1, args.runs + 1)
     spawn = multiprocessing.get_context("spawn")  # fresh numpy that reads the BLAS setting
-    with ProcessPoolExecutor(args.workers, mp_context=spawn) as pool:
+    from uavplan.planner.threads import pool_initializer
+
+    with ProcessPoolExecutor(args.workers, spawn, pool_initializer(args.workers)) as pool:
         futures = {(a, s): pool.submit(one_run, a, s, args.max_fe) for a in names for s in seeds}
         rows = {k: f.result() for k, f in futures.items()}
     print(f"paper-table3, {args.max_fe} FEs, seeds 1..{args.runs}")

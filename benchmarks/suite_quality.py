@@ -379,7 +379,10 @@ def main(argv=None) -> int:
         report(records, table, [n for n in names if n in table], folder)
         return 0
     records = []
-    pool = ProcessPoolExecutor(args.workers, mp_context=get_context("spawn"))
+    from uavplan.planner.threads import pool_initializer
+
+    spawn = get_context("spawn")
+    pool = ProcessPoolExecutor(args.workers, spawn, pool_initializer(args.workers))
     with pool:
         futures = [pool.submit(run, *job) for job in jobs]
         for k, fut in enumerate(as_completed(futures), 1):

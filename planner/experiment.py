@@ -44,6 +44,7 @@ from uavplan.planner.optimizers.epsilon import eps_best
 from uavplan.planner.planning import seeded_minimize, thin_history
 from uavplan.planner.problem import PathProblem
 from uavplan.planner.scenario import Scenario, parse_scenario
+from uavplan.planner.threads import pool_initializer
 
 REFERENCE = "gbso-cr"
 PAPER_ORDER = ("ga", "de", "shade", "gbso", "gbso-cr")
@@ -364,9 +365,14 @@ def executor_for(workers: int, dask_address: str | None):
             yield executor
         return
     # spawned workers with one BLAS thread each: the runs are the parallelism, and OpenBLAS
-    # threads fighting over two cores slow the (P, 15) x (15, 3P) decoding products tenfold
+    # threads fighting over two cores slow the (P, 15) x (15, 3P) decoding products tenfold;
+    # the cost kernel's threads likewise (planner.threads)
     os.environ["OPENBLAS_NUM_THREADS"] = "1"  # read by the spawned workers' numpy at import
-    pool = ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"))
+    pool = ProcessPoolExecutor(
+        max_workers=workers,
+        mp_context=multiprocessing.get_context("spawn"),
+        initializer=pool_initializer(workers),
+    )
     try:
         yield pool
     except BaseException:

@@ -73,9 +73,9 @@ ARC_RTOL = 1e-2  # ... until its chord is right to this share of the table's cho
 
 @numba.njit(cache=True)
 def even_arc(poly, table, out, params):
-    """Fill ``out`` (3 n, P, 3) with the positions, dr/du and d2r/du2 of each curve at ``n``
-    points evenly spaced along it by arc length, first = start, last = goal, and ``params``
-    (n, P) with their parameters.
+    """Fill ``out[:3 n]`` (``out`` at least 3 n x P x 3) with the positions, dr/du and d2r/du2
+    of each curve at ``n`` points evenly spaced along it by arc length, first = start, last =
+    goal, and ``params`` (n, P) with their parameters.
 
     ``poly`` (4 * n_spans, P, 3): each curve's span polynomials (:func:`span_polynomials`
     times its control points); ``table`` (m, P, 3): the curve at m even parameters, whose
@@ -84,59 +84,61 @@ def even_arc(poly, table, out, params):
     point's parameter is read off the table linearly, then moved by Newton steps until its
     chord from the table point before it is the length still wanted; every point is
     evaluated exactly on its knot span (the spans are even in ``u``)."""
-    m, count = table.shape[0], table.shape[1]
+    for p in range(table.shape[1]):
+        even_arc_curve(poly, table, out, params, p)
+
+
+@numba.njit(cache=True)
+def even_arc_curve(poly, table, out, params, p):
+    """:func:`even_arc` for curve ``p``."""
+    m, n = table.shape[0], params.shape[0]
     spans = poly.shape[0] // 4
-    n = out.shape[0] // 3
-    # curve by curve inside each row, so that every array is read along its last axes
-    arc = np.zeros((m, count))
+    arc = np.zeros(m)
     for i in range(1, m):
-        for p in range(count):
-            dx = table[i, p, 0] - table[i - 1, p, 0]
-            dy = table[i, p, 1] - table[i - 1, p, 1]
-            dz = table[i, p, 2] - table[i - 1, p, 2]
-            arc[i, p] = arc[i - 1, p] + math.sqrt(dx * dx + dy * dy + dz * dz)
-    at = np.ones(count, np.int64)
+        dx = table[i, p, 0] - table[i - 1, p, 0]
+        dy = table[i, p, 1] - table[i - 1, p, 1]
+        dz = table[i, p, 2] - table[i - 1, p, 2]
+        arc[i] = arc[i - 1] + math.sqrt(dx * dx + dy * dy + dz * dz)
     du, share = 1.0 / (m - 1), 1.0 / (n - 1)
+    i = 1
     for j in range(n):
-        for p in range(count):
-            want = arc[m - 1, p] * (j * share)
-            i = at[p]
-            while i < m - 1 and arc[i, p] < want:
-                i += 1
-            at[p] = i
-            lo, hi = (i - 1) * du, i * du
-            rest = want - arc[i - 1, p]
-            chord = arc[i, p] - arc[i - 1, p]
-            u = lo + du * (min(max(rest / chord, 0.0), 1.0) if chord > 0 else 0.0)
-            near = max(rest - ARC_RTOL * chord, 0.0) ** 2
-            far = (rest + ARC_RTOL * chord) ** 2
-            if j == 0 or j == n - 1:
-                u = 0.0 if j == 0 else 1.0
-            for step in range(NEWTON_STEPS + 1):
-                r, t = _span_at(u, spans)
-                gap2 = 0.0
-                for c in range(3):
-                    c0, c1 = poly[r, p, c], poly[r + 1, p, c]
-                    c2, c3 = poly[r + 2, p, c], poly[r + 3, p, c]
-                    out[j, p, c] = c0 + t * (c1 + t * (c2 + t * c3))
-                    d = out[j, p, c] - table[i - 1, p, c]
-                    gap2 += d * d
-                if j == 0 or j == n - 1 or step == NEWTON_STEPS or near <= gap2 <= far:
-                    break
-                slope = 0.0
-                for c in range(3):
-                    c1, c2, c3 = poly[r + 1, p, c], poly[r + 2, p, c], poly[r + 3, p, c]
-                    d = out[j, p, c] - table[i - 1, p, c]
-                    slope += d * (c1 + t * (2.0 * c2 + 3.0 * t * c3)) * spans
-                if slope <= 0.0:  # no way to step
-                    break
-                gap = math.sqrt(gap2)
-                u = min(max(u - (gap - rest) * gap / slope, lo), hi)
-            params[j, p] = u
+        want = arc[m - 1] * (j * share)
+        while i < m - 1 and arc[i] < want:
+            i += 1
+        lo, hi = (i - 1) * du, i * du
+        rest = want - arc[i - 1]
+        chord = arc[i] - arc[i - 1]
+        u = lo + du * (min(max(rest / chord, 0.0), 1.0) if chord > 0 else 0.0)
+        near = max(rest - ARC_RTOL * chord, 0.0) ** 2
+        far = (rest + ARC_RTOL * chord) ** 2
+        if j == 0 or j == n - 1:
+            u = 0.0 if j == 0 else 1.0
+        r, t = 0, 0.0
+        for step in range(NEWTON_STEPS + 1):
+            r, t = _span_at(u, spans)
+            gap2 = 0.0
+            for c in range(3):
+                c0, c1 = poly[r, p, c], poly[r + 1, p, c]
+                c2, c3 = poly[r + 2, p, c], poly[r + 3, p, c]
+                out[j, p, c] = c0 + t * (c1 + t * (c2 + t * c3))
+                d = out[j, p, c] - table[i - 1, p, c]
+                gap2 += d * d
+            if j == 0 or j == n - 1 or step == NEWTON_STEPS or near <= gap2 <= far:
+                break
+            slope = 0.0
             for c in range(3):
                 c1, c2, c3 = poly[r + 1, p, c], poly[r + 2, p, c], poly[r + 3, p, c]
-                out[n + j, p, c] = (c1 + t * (2.0 * c2 + 3.0 * t * c3)) * spans
-                out[2 * n + j, p, c] = (2.0 * c2 + 6.0 * t * c3) * spans * spans
+                d = out[j, p, c] - table[i - 1, p, c]
+                slope += d * (c1 + t * (2.0 * c2 + 3.0 * t * c3)) * spans
+            if slope <= 0.0:  # no way to step
+                break
+            gap = math.sqrt(gap2)
+            u = min(max(u - (gap - rest) * gap / slope, lo), hi)
+        params[j, p] = u
+        for c in range(3):
+            c1, c2, c3 = poly[r + 1, p, c], poly[r + 2, p, c], poly[r + 3, p, c]
+            out[n + j, p, c] = (c1 + t * (2.0 * c2 + 3.0 * t * c3)) * spans
+            out[2 * n + j, p, c] = (2.0 * c2 + 6.0 * t * c3) * spans * spans
 
 
 @numba.njit(cache=True, inline="always")
@@ -207,16 +209,24 @@ class SplineBasis:
 
     def _decode(self, ctrl, by_arc):
         k, p, _ = ctrl.shape
-        flat = np.ascontiguousarray(ctrl).reshape(k, p * 3)
         if not by_arc:
+            flat = np.ascontiguousarray(ctrl).reshape(k, p * 3)
             return (self.stacked @ flat).reshape(-1, p, 3), None
+        poly, table, out = self.arc_rows(ctrl)
+        params = np.empty((self.samples, p))
+        even_arc(poly, table, out, params)
+        return out, params
+
+    def arc_rows(self, ctrl: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(poly, table, out)`` for :func:`even_arc`, from control points laid out
+        (n_ctrl, P, 3): each curve's span cubics and its table, and the decoded layout with the
+        spans' rows of dr/dt filled in, its samples still to place."""
+        k, p, _ = ctrl.shape
         n, s = self.samples, 3 * self.n_spans
-        rows = (self.arc_stacked @ flat).reshape(-1, p, 3)
+        rows = (self.arc_stacked @ np.ascontiguousarray(ctrl).reshape(k, p * 3)).reshape(-1, p, 3)
         out = np.empty((3 * n + s, p, 3))
         out[3 * n :] = rows[n : n + s]
-        params = np.empty((n, p))
-        even_arc(rows[n + s :], rows[:n], out[: 3 * n], params)
-        return out, params
+        return rows[n + s :], rows[:n], out
 
     def evaluate(
         self, ctrl: np.ndarray, by_arc: bool = False

@@ -58,8 +58,9 @@ from functools import cached_property
 import numba
 import numpy as np
 from scipy.interpolate import BSpline
-from uavplan.planner.path import SplineBasis, clamped_knots
+from uavplan.planner.path import SplineBasis, clamped_knots, even_arc_curve
 from uavplan.planner.scenario import Scenario
+from uavplan.planner.threads import share
 
 TERMS = ("radar", "artillery", "length", "terrain", "curvature", "climb", "no_fly")
 COST_TERMS = TERMS[:3]
@@ -157,7 +158,15 @@ class PathProblem:
     # -- evaluation -------------------------------------------------------------------------
     def terms(self, X: np.ndarray) -> np.ndarray:
         """(P, 7) array of the separate terms, in the order of :data:`TERMS`."""
-        return self._kernel(self._decoded(X), self.basis.samples, self.basis.n_spans)
+        ctrl = self._ctrl_by_index(X)
+        if not self._by_arc:
+            return self._kernel(self._product(ctrl), self.basis.samples, self.basis.n_spans)
+        poly, table, curve = self.basis.arc_rows(ctrl)
+        n, count = self.basis.samples, ctrl.shape[1]
+        out, params = np.empty((count, 7)), np.empty((n, count))
+        args = poly, table, curve, params, n, self.basis.n_spans, *self._kernel_args, out
+        share(lambda first, stop: _placed_terms(*args, first, stop), count)
+        return out
 
     def control_point_terms(self, ctrl: np.ndarray) -> np.ndarray:
         """The terms of the splines of control points ``ctrl`` (P, n_free + 2, 3), start and
@@ -206,10 +215,17 @@ class PathProblem:
         return BSpline(clamped_knots(len(ctrl), degree), ctrl, degree)(u)
 
     def _kernel(self, curve: np.ndarray, samples: int, spans: int) -> np.ndarray:
+        out = np.empty((curve.shape[1], 7))
+        args = curve, samples, spans, *self._kernel_args, out
+        share(lambda first, stop: _terms_kernel(*args, first, stop), curve.shape[1])
+        return out
+
+    @cached_property
+    def _kernel_args(self) -> tuple[tuple, tuple]:
+        """The terrain grid and the threat model, as the cost kernel takes them."""
         t = self.terrain
         grid = t.heights, t.x0, t.y0, t.cell, self._tiles, TERRAIN_SHIFT
-        limits = self._radars, self._artillery, self._no_fly, self._limits
-        return _terms_kernel(curve, samples, spans, *grid, *limits, self._by_leg)
+        return grid, (self._radars, self._artillery, self._no_fly, self._limits, self._by_leg)
 
     def evaluate(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Cost f (P,) and total violation lambda (P,); one row is one function evaluation."""
@@ -355,81 +371,93 @@ def inside_length(path: np.ndarray, circles: np.ndarray) -> float:
     return float((covered * seg_len).sum())
 
 
+@numba.njit(cache=True, nogil=True)
+def _terms_kernel(curve, N, spans, grid, model, out, first, stop):
+    """The terms of the decoded curves ``first`` to ``stop - 1`` of ``curve`` into those rows
+    of ``out`` (P, 7) (:meth:`PathProblem._kernel`)."""
+    stack = np.empty((SPAN_STACK, 20))
+    for p in range(first, stop):
+        _individual_terms(curve, p, N, spans, grid, model, stack, out[p])
+
+
+@numba.njit(cache=True, nogil=True)
+def _placed_terms(poly, table, curve, params, N, spans, grid, model, out, first, stop):
+    """:func:`planner.path.even_arc` of the curves ``first`` to ``stop - 1`` into ``curve``
+    and ``params``, then :func:`_terms_kernel` of them."""
+    stack = np.empty((SPAN_STACK, 20))
+    for p in range(first, stop):
+        even_arc_curve(poly, table, curve, params, p)
+        _individual_terms(curve, p, N, spans, grid, model, stack, out[p])
+
+
 @numba.njit(cache=True, fastmath=False)
-def _terms_kernel(
-    curve, N, spans, heights, x0, y0, cell, tiles, shift, radars, artillery, no_fly, limits, by_leg
-):
+def _individual_terms(curve, p, N, spans, grid, model, stack, terms):
+    """The 7 terms of individual ``p`` into ``terms``; ``grid`` is the terrain (heights, x0, y0,
+    cell, tiles, shift), ``model`` the threats, limits and threat reading (radars, artillery,
+    no_fly, limits, by_leg), ``stack`` scratch for :func:`_span_peak`."""
     # curve[i, p] is sample i of individual p; curve[N + i, p] its r', curve[2N + i, p] its r'';
     # curve[3N + 3s : 3N + 3s + 3, p] the power coefficients of dr/dt on knot span s
-    P = curve.shape[1]
+    heights, x0, y0, cell, tiles, shift = grid
+    radars, artillery, no_fly, limits, by_leg = model
     ny, nx = heights.shape
     h_min, c_max, theta_max = limits[0], limits[1], limits[2]
     tan_max = math.tan(theta_max)
     tan2_max = tan_max**2
-    out = np.zeros((P, 7))
-    stack = np.empty((SPAN_STACK, 20))
-    for p in range(P):
-        radar = art = length = terrain = curv = climb = nofly = 0.0
-        ci = _clamped_cell(curve[0, p, 0], x0, cell, nx)
-        cj = _clamped_cell(curve[0, p, 1], y0, cell, ny)
-        for i in range(N):
-            x, y, z = curve[i, p, 0], curve[i, p, 1], curve[i, p, 2]
-            if not by_leg:
-                radar += _point_threat(x, y, radars)
-                art += _point_threat(x, y, artillery)
-            ax, ay, az = curve[N + i, p, 0], curve[N + i, p, 1], curve[N + i, p, 2]
-            bx, by, bz = curve[2 * N + i, p, 0], curve[2 * N + i, p, 1], curve[2 * N + i, p, 2]
-            cx, cy, cz = ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
-            speed2 = ax * ax + ay * ay + az * az
-            cross2 = cx * cx + cy * cy + cz * cz
-            # c > c_max tested without roots; the root only where the limit is broken
-            if speed2 > 0 and cross2 > c_max * c_max * speed2 * speed2 * speed2:
-                curv += math.sqrt(cross2) / (speed2 * math.sqrt(speed2)) - c_max
-            if i + 1 == N:
-                continue
-            ex, ey, ez = curve[i + 1, p, 0], curve[i + 1, p, 1], curve[i + 1, p, 2]
-            sx, sy, sz = ex - x, ey - y, ez - z
-            hxy2 = sx * sx + sy * sy
-            length += math.sqrt(hxy2 + sz * sz)
-            if sz * sz > tan2_max * hxy2:
-                climb += math.atan2(abs(sz), math.sqrt(hxy2)) - theta_max
-            inv = 1.0 / hxy2 if hxy2 > 0 else 0.0
-            if by_leg:
-                radar += _leg_threat(x, y, sx, sy, inv, radars)
-                art += _leg_threat(x, y, sx, sy, inv, artillery)
-            for k in range(no_fly.shape[0]):
-                dd = _leg_distance2(x, y, sx, sy, inv, no_fly[k, 0], no_fly[k, 1])
-                if dd < no_fly[k, 2] ** 2:
-                    nofly += no_fly[k, 2] - math.sqrt(dd)
-            ce = _clamped_cell(ex, x0, cell, nx)
-            cf = _clamped_cell(ey, y0, cell, ny)
-            # Coarse test first: a leg whose lower end clears the highest tile of its bounding
-            # box clears every cell under it; only the others walk the cells.
-            top = -math.inf
-            for bj in range(min(cj, cf) >> shift, (max(cj, cf) >> shift) + 1):
-                for bi in range(min(ci, ce) >> shift, (max(ci, ce) >> shift) + 1):
-                    top = max(top, tiles[bj, bi])
-            if not min(z, ez) >= top + h_min:
-                depth = _leg_terrain_depth(x, y, z, sx, sy, sz, ci, cj, heights, x0, y0, cell)
-                if not depth + h_min <= 0:  # NaN passes on
-                    terrain += depth + h_min
-            ci, cj = ce, cf
-        for s in range(spans):
-            row = 3 * N + 3 * s
-            peak, _ = _span_peak(curve, row, p, c_max, SPAN_PEAK_RTOL, stack, CURVATURE)
-            if peak > c_max:
-                curv += peak - c_max
-            steep, _ = _span_peak(curve, row, p, tan_max, SPAN_PEAK_RTOL, stack, SLOPE)
-            if steep > tan_max:
-                climb += math.atan(steep) - theta_max
-        out[p, 0] = radar
-        out[p, 1] = art
-        out[p, 2] = length
-        out[p, 3] = terrain
-        out[p, 4] = curv
-        out[p, 5] = climb
-        out[p, 6] = nofly
-    return out
+    radar = art = length = terrain = curv = climb = nofly = 0.0
+    ci = _clamped_cell(curve[0, p, 0], x0, cell, nx)
+    cj = _clamped_cell(curve[0, p, 1], y0, cell, ny)
+    for i in range(N):
+        x, y, z = curve[i, p, 0], curve[i, p, 1], curve[i, p, 2]
+        if not by_leg:
+            radar += _point_threat(x, y, radars)
+            art += _point_threat(x, y, artillery)
+        ax, ay, az = curve[N + i, p, 0], curve[N + i, p, 1], curve[N + i, p, 2]
+        bx, by, bz = curve[2 * N + i, p, 0], curve[2 * N + i, p, 1], curve[2 * N + i, p, 2]
+        cx, cy, cz = ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
+        speed2 = ax * ax + ay * ay + az * az
+        cross2 = cx * cx + cy * cy + cz * cz
+        # c > c_max tested without roots; the root only where the limit is broken
+        if speed2 > 0 and cross2 > c_max * c_max * speed2 * speed2 * speed2:
+            curv += math.sqrt(cross2) / (speed2 * math.sqrt(speed2)) - c_max
+        if i + 1 == N:
+            continue
+        ex, ey, ez = curve[i + 1, p, 0], curve[i + 1, p, 1], curve[i + 1, p, 2]
+        sx, sy, sz = ex - x, ey - y, ez - z
+        hxy2 = sx * sx + sy * sy
+        length += math.sqrt(hxy2 + sz * sz)
+        if sz * sz > tan2_max * hxy2:
+            climb += math.atan2(abs(sz), math.sqrt(hxy2)) - theta_max
+        inv = 1.0 / hxy2 if hxy2 > 0 else 0.0
+        if by_leg:
+            radar += _leg_threat(x, y, sx, sy, inv, radars)
+            art += _leg_threat(x, y, sx, sy, inv, artillery)
+        for k in range(no_fly.shape[0]):
+            dd = _leg_distance2(x, y, sx, sy, inv, no_fly[k, 0], no_fly[k, 1])
+            if dd < no_fly[k, 2] ** 2:
+                nofly += no_fly[k, 2] - math.sqrt(dd)
+        ce = _clamped_cell(ex, x0, cell, nx)
+        cf = _clamped_cell(ey, y0, cell, ny)
+        # Coarse test first: a leg whose lower end clears the highest tile of its bounding
+        # box clears every cell under it; only the others walk the cells.
+        top = -math.inf
+        for bj in range(min(cj, cf) >> shift, (max(cj, cf) >> shift) + 1):
+            for bi in range(min(ci, ce) >> shift, (max(ci, ce) >> shift) + 1):
+                top = max(top, tiles[bj, bi])
+        if not min(z, ez) >= top + h_min:
+            depth = _leg_terrain_depth(x, y, z, sx, sy, sz, ci, cj, heights, x0, y0, cell)
+            if not depth + h_min <= 0:  # NaN passes on
+                terrain += depth + h_min
+        ci, cj = ce, cf
+    for s in range(spans):
+        row = 3 * N + 3 * s
+        peak, _ = _span_peak(curve, row, p, c_max, SPAN_PEAK_RTOL, stack, CURVATURE)
+        if peak > c_max:
+            curv += peak - c_max
+        steep, _ = _span_peak(curve, row, p, tan_max, SPAN_PEAK_RTOL, stack, SLOPE)
+        if steep > tan_max:
+            climb += math.atan(steep) - theta_max
+    terms[0], terms[1], terms[2], terms[3] = radar, art, length, terrain
+    terms[4], terms[5], terms[6] = curv, climb, nofly
 
 
 @numba.njit(cache=True)
