@@ -19,9 +19,11 @@ What it buys (``benchmarks/plan_time.py``, the shipped scenario, 20 000 FEs): a 
 two cores, 0.39 s median against 0.44 s in one thread.  Two plans side by side on two cores
 take 0.51-0.54 s each against 0.44-0.47 s in one thread: the hand-overs cost more than they
 save when the other core is busy.  So the kernel runs in one thread for a population under
-``MIN_SHARED``, on a machine with one core, and after :func:`one_thread`, which a pool whose
-worker processes are the parallelism (the experiment's runs, the benchmarks) calls in each
-worker, as it keeps BLAS to one thread.
+``MIN_SHARED``, on a machine with one core, with ``UAVPLAN_KERNEL_THREADS=1`` in the
+environment, and after :func:`one_thread`, which a pool whose worker processes are the
+parallelism (the experiment's runs, the benchmarks) calls in each worker, as it keeps BLAS to
+one thread.  The service's workers keep the helper (a single request is the common case); an
+operator whose workers are all busy most of the time can set the variable.
 """
 
 from __future__ import annotations
@@ -34,7 +36,8 @@ MIN_SHARED = 8  # individuals: below this the hand-over costs more than it saves
 
 _lock = threading.Lock()
 _helper: tuple[int, ThreadPoolExecutor] | None = None  # (pid, one-thread pool) of this process
-_enabled = len(os.sched_getaffinity(0)) > 1
+# UAVPLAN_KERNEL_THREADS=1 keeps the kernel in the calling thread, for a user's own pool
+_enabled = len(os.sched_getaffinity(0)) > 1 and os.environ.get("UAVPLAN_KERNEL_THREADS") != "1"
 
 
 def share(work, count: int) -> None:

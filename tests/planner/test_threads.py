@@ -2,6 +2,9 @@
 one thread, to the bit; safe in the child of a fork pool and from two Python threads at once."""
 
 import multiprocessing
+import os
+import subprocess
+import sys
 import threading
 from concurrent.futures import ThreadPoolExecutor
 
@@ -108,3 +111,13 @@ def test_a_pool_of_several_workers_scores_in_one_thread(monkeypatch):
     who = set()
     threads.share(lambda first, stop: who.add(threading.get_ident()), 100)
     assert who == {threading.get_ident()}
+
+
+@pytest.mark.parametrize("value, enabled", [("1", False), ("2", True)])
+def test_uavplan_kernel_threads_1_keeps_the_kernel_in_the_calling_thread(value, enabled):
+    if len(os.sched_getaffinity(0)) < 2:
+        pytest.skip("one core: the helper is off whatever the variable says")
+    env = {**os.environ, "UAVPLAN_KERNEL_THREADS": value}
+    code = "from uavplan.planner import threads; print(threads._enabled)"
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
+    assert out.stdout.strip() == str(enabled)
