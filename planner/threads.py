@@ -42,9 +42,10 @@ MIN_SHARED = 8  # individuals: below this the hand-over costs more than it saves
 CHUNKS = 8  # per population: a thread that is slow to run (its core busy) holds up one at most
 
 _lock = threading.Lock()
-_helper: tuple[int, ThreadPoolExecutor] | None = None  # (pid, one-thread pool) of this process
+_helper: ThreadPoolExecutor | None = None  # a pool of one thread, made on first use
+_cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
 # UAVPLAN_KERNEL_THREADS=1 keeps the kernel in the calling thread, for a user's own pool
-_enabled = len(os.sched_getaffinity(0)) > 1 and os.environ.get("UAVPLAN_KERNEL_THREADS") != "1"
+_enabled = (_cores or 1) > 1 and os.environ.get("UAVPLAN_KERNEL_THREADS") != "1"
 
 
 def share(work, count: int) -> None:
@@ -82,9 +83,18 @@ def pool_initializer(workers: int):
 
 
 def _executor() -> ThreadPoolExecutor:
-    """This process's helper (a forked child inherits its parent's pool without the thread)."""
     global _helper
     with _lock:
-        if _helper is None or _helper[0] != os.getpid():
-            _helper = (os.getpid(), ThreadPoolExecutor(1, thread_name_prefix="uavplan-kernel"))
-        return _helper[1]
+        if _helper is None:
+            _helper = ThreadPoolExecutor(1, thread_name_prefix="uavplan-kernel")
+        return _helper
+
+
+def _forget_helper() -> None:
+    """In a forked child: the parent's pool came along without its thread (and maybe with the
+    lock held), so the child makes its own."""
+    global _helper, _lock
+    _helper, _lock = None, threading.Lock()
+
+
+os.register_at_fork(after_in_child=_forget_helper)
