@@ -366,7 +366,7 @@ def executor_for(workers: int, dask_address: str | None):
         return
     # spawned workers with one BLAS thread each: the runs are the parallelism, and OpenBLAS
     # threads fighting over two cores slow the (P, 15) x (15, 3P) decoding products tenfold;
-    # the cost kernel's threads likewise (planner.threads)
+    # the cost kernel keeps to one thread too (side by side, sharing cost ~15 %: planner.threads)
     os.environ["OPENBLAS_NUM_THREADS"] = "1"  # read by the spawned workers' numpy at import
     pool = ProcessPoolExecutor(
         max_workers=workers,
